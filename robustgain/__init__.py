@@ -12,7 +12,8 @@ Layers (imports go one way, down this list):
     lumped and beam rotor models, example factories
 ``lft``
     LFT object, ``F_u`` / ``F_l``, Redheffer star product, builders, sampling
-    (after ``mu``: well-posedness on the whole box is a mu bound)
+    (after ``mu``: well-posedness on the whole box is a mu bound); ``speedband``: speed-band
+    models of large rotors (a reduced speed block plus a certified error block)
 ``verify``
     the Monte-Carlo harness shared by the controller families
 ``aolc``, ``aac``, ``fslq``
@@ -50,6 +51,7 @@ from robustgain.lft import (
 )
 from robustgain.mu import mu_bounds, mu_lower_bound, mu_upper_bound
 from robustgain.plants import StructuralModel, UncertainTerm, feedpump_example, two_mass_example
+from robustgain.speedband import SpeedBandModel, reduced_speed_band_lft, speed_band_model
 from robustgain.uncertainty import Block, BlockStructure, ComplexParameter, RealParameter
 from robustgain.verify import monte_carlo
 
@@ -65,6 +67,7 @@ __all__ = [
     "RobustGainError",
     "SolverError",
     "SpecError",
+    "SpeedBandModel",
     "StructuralModel",
     "StructureError",
     "UncertainLFT",
@@ -81,7 +84,9 @@ __all__ = [
     "mu_lower_bound",
     "mu_upper_bound",
     "nominal_gain",
+    "reduced_speed_band_lft",
     "speed_band_lft",
+    "speed_band_model",
     "star_product",
     "state_space_lft",
     "synthesize",

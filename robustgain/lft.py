@@ -35,7 +35,9 @@ from robustgain.plants.structural import StructuralModel
 from robustgain.uncertainty import Block, BlockStructure, ComplexParameter, RealParameter
 
 __all__ = [
+    "BandPencil",
     "UncertainLFT",
+    "band_pencil",
     "dynamic_stiffness_lft",
     "influence_lft",
     "lower_lft",
@@ -273,26 +275,25 @@ class _AffineTerm:
     dD: np.ndarray | None = None
 
 
-def _resolvent_lft(
-    N0: np.ndarray, B0: np.ndarray, C0: np.ndarray, D0: np.ndarray | None,
-    terms: Sequence[_AffineTerm], *, check: bool = True, what: str = "model",
-) -> UncertainLFT:
-    """``T = C N^-1 B + D`` with ``N, B, C, D`` affine in real parameters, as an exact LFT.
+@dataclass(frozen=True)
+class _FactoredTerms:
+    """Rank factors of affine parameter terms: ``theta_i`` enters as ``delta_i I_{r_i}``.
 
-    ``N0``, ``B0``, ``C0``, ``D0`` are evaluated at the parameter centres; each term's
-    matrices are per unit of its parameter and are scaled by the radius here.
+    The interconnection of ``N x = B u + LA w, z = RX x + RU u, y = C x + D u + LC w`` is
+    ``[[RX N^-1 LA, RX N^-1 B + RU], [C N^-1 LA + LC, C N^-1 B + D]]``.
     """
-    n = N0.shape[0]
-    m, p = B0.shape[1], C0.shape[0]
-    D0 = np.zeros((p, m), complex) if D0 is None else np.asarray(D0, complex)
-    try:
-        Phi = np.linalg.inv(N0)
-    except np.linalg.LinAlgError:
-        raise IllPosedLFTError(f"{what}: singular at the centre of the box "
-                               "(undamped resonance at the operating speed?)") from None
-    if np.linalg.cond(N0) > 1e14:
-        raise IllPosedLFTError(f"{what}: numerically singular at the centre of the box "
-                               "(undamped resonance at the operating speed?)")
+
+    LA: np.ndarray
+    LC: np.ndarray
+    RX: np.ndarray
+    RU: np.ndarray
+    blocks: tuple[Block, ...]
+    parameters: tuple[RealParameter, ...]
+    nominal: tuple[float, ...]
+
+
+def _factor_terms(n: int, m: int, p: int, terms: Sequence[_AffineTerm], what: str) -> _FactoredTerms:
+    """Factor each uncertain term's ``[[-dN, dB], [dC, dD]] * radius`` (parameters without width skipped)."""
     LA, LC, RX, RU, blocks, params, nominal = [], [], [], [], [], [], []
     for t in terms:
         par = t.parameter
@@ -315,13 +316,36 @@ def _resolvent_lft(
         nominal.append(par.normalise(par.nominal))
     if not blocks:
         raise ParameterError(f"{what}: no uncertain parameter (every range has zero width)")
-    LA_, LC_ = np.hstack(LA), np.hstack(LC)
-    RX_, RU_ = np.vstack(RX), np.vstack(RU)
-    G11 = RX_ @ Phi @ LA_
-    G12 = RX_ @ Phi @ B0 + RU_
-    G21 = C0 @ Phi @ LA_ + LC_
+    return _FactoredTerms(np.hstack(LA), np.hstack(LC), np.vstack(RX), np.vstack(RU), tuple(blocks),
+                          tuple(params), tuple(nominal))
+
+
+def _resolvent_lft(
+    N0: np.ndarray, B0: np.ndarray, C0: np.ndarray, D0: np.ndarray | None,
+    terms: Sequence[_AffineTerm], *, check: bool = True, what: str = "model",
+) -> UncertainLFT:
+    """``T = C N^-1 B + D`` with ``N, B, C, D`` affine in real parameters, as an exact LFT.
+
+    ``N0``, ``B0``, ``C0``, ``D0`` are evaluated at the parameter centres; each term's
+    matrices are per unit of its parameter and are scaled by the radius here.
+    """
+    n = N0.shape[0]
+    m, p = B0.shape[1], C0.shape[0]
+    D0 = np.zeros((p, m), complex) if D0 is None else np.asarray(D0, complex)
+    try:
+        Phi = np.linalg.inv(N0)
+    except np.linalg.LinAlgError:
+        raise IllPosedLFTError(f"{what}: singular at the centre of the box "
+                               "(undamped resonance at the operating speed?)") from None
+    if np.linalg.cond(N0) > 1e14:
+        raise IllPosedLFTError(f"{what}: numerically singular at the centre of the box "
+                               "(undamped resonance at the operating speed?)")
+    f = _factor_terms(n, m, p, terms, what)
+    G11 = f.RX @ Phi @ f.LA
+    G12 = f.RX @ Phi @ B0 + f.RU
+    G21 = C0 @ Phi @ f.LA + f.LC
     G22 = C0 @ Phi @ B0 + D0
-    g = UncertainLFT(G11, G12, G21, G22, BlockStructure(tuple(blocks)), tuple(params), tuple(nominal))
+    g = UncertainLFT(G11, G12, G21, G22, BlockStructure(f.blocks), f.parameters, f.nominal)
     if check:
         g.check_well_posed(what)
     return g
@@ -436,6 +460,46 @@ def speed_band_lft(
     """
     if radius <= 0:
         raise ParameterError(f"speed band radius: expected > 0 rad/s, got {radius:g}")
+    pencil = band_pencil(model)
+    speed = RealParameter("speed", omega, omega - radius, omega + radius)
+    N0 = pencil.N0 + omega * pencil.N1
+    return _resolvent_lft(N0, pencil.B, pencil.C, None, [_AffineTerm(speed, pencil.N1), *pencil.terms],
+                          check=check, what=f"plant over {omega - radius:g}..{omega + radius:g} rad/s")
+
+
+@dataclass(frozen=True)
+class BandPencil:
+    """The first-order descriptor form of a structural model, affine in the speed ``W``.
+
+    ``N(W) = N0 + W N1`` with ``N0 = [[0, -I], [K, C]]``, ``N1 = [[j I, 0], [0, j M + G]]``
+    acting on ``[q; v]`` (``v = j W q``); ``T(W) = C N(W)^-1 B``. ``terms`` are the
+    stiffness and damping parameters, affine in ``N0`` (matrices at the parameter centres).
+    """
+
+    N0: np.ndarray
+    N1: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    terms: tuple[_AffineTerm, ...]
+
+
+def band_pencil(model: StructuralModel) -> BandPencil:
+    """The speed-affine descriptor form of ``model`` (see :class:`BandPencil`).
+
+    Raises
+    ------
+    ParameterError
+        If a mass parameter is uncertain (its product with the speed is not affine).
+
+    Examples
+    --------
+    >>> from robustgain.plants import two_mass_example
+    >>> model = two_mass_example()
+    >>> p = band_pencil(model)
+    >>> T = p.C @ np.linalg.solve(p.N0 + 1.2 * p.N1, p.B)
+    >>> bool(np.allclose(T, model.influence(1.2, {"k1": 1.0})))
+    True
+    """
     if any(t.matrix == "mass" for t in model.parameters):
         raise ParameterError("speed band with an uncertain mass is not supported (bilinear in speed)")
     n = model.n_dof
@@ -443,21 +507,18 @@ def speed_band_lft(
     M, Cd, K = model.matrices(centres)
     Gy = np.zeros((n, n)) if model.gyro is None else model.gyro
     I, Z = np.eye(n), np.zeros((n, n))
-
-    def pencil(w: float, M_, C_, K_) -> np.ndarray:
-        return np.block([[1j * w * I, -I], [K_, 1j * w * M_ + C_ + w * Gy]])
-
-    N0 = pencil(omega, M, Cd, K)
-    speed = RealParameter("speed", omega, omega - radius, omega + radius)
-    terms = [_AffineTerm(speed, np.block([[1j * I, Z], [Z, 1j * M + Gy]]))]
+    terms = []
     for t in model.parameters:
         dN = np.block([[Z, Z], [t.direction, Z]]) if t.matrix == "stiffness" else np.block(
             [[Z, Z], [Z, t.direction]])
         terms.append(_AffineTerm(t.parameter, dN))
-    B = np.vstack([np.zeros_like(model.inputs), model.inputs]).astype(complex)
-    C = np.hstack([model.outputs, np.zeros_like(model.outputs)]).astype(complex)
-    return _resolvent_lft(N0, B, C, None, terms, check=check,
-                          what=f"plant over {omega - radius:g}..{omega + radius:g} rad/s")
+    return BandPencil(
+        N0=np.block([[Z, -I], [K, Cd]]).astype(complex),
+        N1=np.block([[1j * I, Z], [Z, 1j * M + Gy]]),
+        B=np.vstack([np.zeros_like(model.inputs), model.inputs]).astype(complex),
+        C=np.hstack([model.outputs, np.zeros_like(model.outputs)]).astype(complex),
+        terms=tuple(terms),
+    )
 
 
 def influence_lft(

@@ -72,6 +72,7 @@ import numpy as np
 
 from robustgain.errors import InputError
 from robustgain.files import atomic_write_json, atomic_write_text, complex_from_json, to_jsonable
+from robustgain.speedband import EXACT_BAND_MAX
 
 __all__ = [
     "BAND_MARGINS",
@@ -95,7 +96,7 @@ SPEED_UNITS: dict[str, float] = {"rad/s": 1.0, "rpm": 2.0 * math.pi / 60.0, "Hz"
 
 #: Version of the per-speed file layout and of the method; part of every key (bump it when
 #: a change of the method changes results, so that old files are not reused).
-SCHEMA = 4
+SCHEMA = 5
 
 _MAX_SPEEDS = 100_000
 
@@ -228,14 +229,16 @@ def _point_key(shash: str, prefix: Sequence[float]) -> str:
     return _digest({"schema": SCHEMA, "mode": "point", "spec": shash, "chain": [repr(float(x)) for x in prefix]})[:32]
 
 
-def _probe_key(shash: str, low: float, high: float, band_iter: int) -> str:
+def _probe_key(shash: str, low: float, high: float, band_iter: int, order: int | None = None) -> str:
     return _digest({"schema": SCHEMA, "mode": "probe", "spec": shash, "band": [repr(low), repr(high)],
-                    "band_iter": band_iter, "margins": list(BAND_MARGINS)})[:32]
+                    "band_iter": band_iter, "margins": list(BAND_MARGINS),
+                    "band_order": "auto" if order is None else int(order)})[:32]
 
 
-def _band_key(shash: str, low: float, high: float, gain_json: Any) -> str:
+def _band_key(shash: str, low: float, high: float, gain_json: Any, order: int | None = None) -> str:
     return _digest({"schema": SCHEMA, "mode": "band", "spec": shash, "band": [repr(low), repr(high)],
-                    "gain": gain_json})[:32]
+                    "gain": gain_json, "band_order": "auto" if order is None else int(order),
+                    "samples": BAND_SAMPLES})[:32]
 
 
 # ----------------------------------------------------------------------------- worker side
@@ -327,9 +330,12 @@ def _tightened(eps: float, ratio: float, m: float) -> tuple[float, float]:
     return eps * (1.0 - 0.3 * m), 1.0 + (ratio - 1.0) * (1.0 - m)
 
 
-#: Largest repeated speed block for which band mode runs (the mu LMI grows with its square:
-#: one verified bound took 2 s for r8, 17 s for r16, 117 s for r24 on the development machine).
-MAX_SPEED_BLOCK = 16
+#: Largest speed block (``2 n_dof``) for which band mode uses the exact band LFT; larger
+#: models get a reduced speed block plus a certified error block (robustgain.speedband).
+MAX_SPEED_BLOCK = EXACT_BAND_MAX
+
+#: Plants of the full model sampled over each band of the covering to cross-check its certificate.
+BAND_SAMPLES = 400
 
 
 def speed_block_size(spec: Any) -> int:
@@ -345,7 +351,7 @@ def speed_block_size(spec: Any) -> int:
 
 
 def probe_task(path: str, shash: str, low: float, high: float, band_iter: int = 0,
-               margins: Sequence[float] = BAND_MARGINS) -> dict[str, Any]:
+               margins: Sequence[float] = BAND_MARGINS, order: int | None = None) -> dict[str, Any]:
     """Is there a gain certified over the speed band ``[low, high]`` (rad/s)? A JSON-ready dict.
 
     Candidates, in order, until one is certified over the band (verified mu upper bounds of
@@ -353,7 +359,9 @@ def probe_task(path: str, shash: str, low: float, high: float, band_iter: int = 
     spec's targets): the robust gain synthesized at the band centre for the targets
     tightened by each margin in ``margins`` (:func:`_tightened`; margin 0 = the spec's
     targets). When ``band_iter > 0`` and all fail, ``band_iter`` D-K iterations on the
-    band LFT start from the best candidate. The result depends only on the spec and the band.
+    band LFT start from the best candidate. ``order``: kept poles of a reduced band model
+    (default: :meth:`ConvergentSpec.band_model` chooses). The result depends only on the
+    spec, the band and these options.
     """
     from robustgain.aolc import default_starts, synthesize
     from robustgain.errors import RobustGainError
@@ -363,7 +371,8 @@ def probe_task(path: str, shash: str, low: float, high: float, band_iter: int = 
     centre = 0.5 * (low + high)
     try:
         g_c = spec.lft_at(centre)
-        g = spec.band_lft(low, high)
+        band = spec.band_model(low, high, order=order)
+        g = band.lft
     except RobustGainError as exc:  # e.g. the model is singular somewhere in the band
         return {"certified": False, "gain": None, "mu_rate": "inf", "mu_performance": "inf",
                 "method": "none", "error": f"{type(exc).__name__}: {exc}",
@@ -386,22 +395,39 @@ def probe_task(path: str, shash: str, low: float, high: float, band_iter: int = 
         if ok2 or max(mu_r2, mu_p2) < max(mu_r, mu_p):
             A, ok, mu_r, mu_p, method = bres.gain, ok2, mu_r2, mu_p2, "band D-K"
     return to_jsonable({"certified": ok, "gain": A, "mu_rate": mu_r, "mu_performance": mu_p, "method": method,
-                        "timings": {"task": time.perf_counter() - t0}})
+                        "band_model": band.to_dict(), "timings": {"task": time.perf_counter() - t0}})
 
 
-def band_certificate_task(path: str, shash: str, low: float, high: float, gain: Any) -> dict[str, Any]:
-    """Full certificates over ``[low, high]`` of a band gain and of the centre's nominal gain."""
-    from robustgain.aolc import analyze, nominal_gain
+def band_certificate_task(path: str, shash: str, low: float, high: float, gain: Any,
+                          order: int | None = None) -> dict[str, Any]:
+    """Full certificates over ``[low, high]`` of a band gain and of the centre's nominal gain.
+
+    Both are then checked on :data:`BAND_SAMPLES` plants of the *full* model over the band
+    (:func:`robustgain.speedband.sample_band_plants`, seed 0); a sample beyond a certified
+    bound raises :class:`robustgain.aolc.CertificateViolation` (a bug).
+    """
+    from robustgain.aolc import analyze, check_plants, nominal_gain
+    from robustgain.speedband import sample_band_plants
 
     t0 = time.perf_counter()
     spec = _load(path, shash)
-    g = spec.band_lft(low, high)
+    band = spec.band_model(low, high, order=order)
+    g = band.lft
     A = complex_from_json(gain)
-    cert, t_c = _timeless(analyze(g, A, eps=spec.eps, ratio=spec.ratio, witness=False).to_dict())
+    c_obj = analyze(g, A, eps=spec.eps, ratio=spec.ratio, witness=False)
+    cert, t_c = _timeless(c_obj.to_dict())
     A_nom = nominal_gain(spec.lft_at(0.5 * (low + high)).nominal)
-    nom, t_n = _timeless(analyze(g, A_nom, eps=spec.eps, ratio=spec.ratio, witness=False).to_dict())
-    return to_jsonable({"certificate": cert, "nominal": nom, "nominal_gain": A_nom,
-                        "timings": {"certificate": t_c, "nominal": t_n, "task": time.perf_counter() - t0}})
+    n_obj = analyze(g, A_nom, eps=spec.eps, ratio=spec.ratio, witness=False)
+    nom, t_n = _timeless(n_obj.to_dict())
+    t1 = time.perf_counter()
+    _, _, T = sample_band_plants(spec.model, low, high, np.random.default_rng(0), BAND_SAMPLES)
+    what = f"of the full model over {low:g}..{high:g} rad/s"
+    sampled = {"robust": check_plants(T, A, c_obj, what=what, seed=0),
+               "nominal": check_plants(T, A_nom, n_obj, what=what, seed=0)}
+    return to_jsonable({"certificate": cert, "nominal": nom, "nominal_gain": A_nom, "band_model": band.to_dict(),
+                        "sampled": sampled,
+                        "timings": {"certificate": t_c, "nominal": t_n, "samples": time.perf_counter() - t1,
+                                    "task": time.perf_counter() - t0}})
 
 
 # ----------------------------------------------------------------------------- runners
@@ -691,7 +717,8 @@ def _check_grid(speeds: Sequence[float]) -> tuple[float, ...]:
     return grid
 
 
-def _prepare(spec_path: str | Path, out: str | Path, unit: str, workers: int) -> tuple[Any, str, str, Path]:
+def _prepare(spec_path: str | Path, out: str | Path, unit: str, workers: int,
+             band_order: int | None = None) -> tuple[Any, str, str, Path]:
     from robustgain.aolc.spec import load_spec
 
     if unit not in SPEED_UNITS:
@@ -705,6 +732,10 @@ def _prepare(spec_path: str | Path, out: str | Path, unit: str, workers: int) ->
     spec = load_spec(path)
     if spec.model is None:
         raise InputError(f"{spec_path}: a schedule needs a lumped or beam plant (re-evaluated at each speed)")
+    n2 = 2 * spec.model.n_dof
+    if band_order is not None and (isinstance(band_order, bool) or not isinstance(band_order, int)
+                                   or not 0 <= band_order <= n2):
+        raise InputError(f"--band-order {band_order!r}: expected kept poles in 0..{n2}")
     try:
         out_p.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -910,6 +941,7 @@ def run_band_schedule(
     workers: int = 1,
     dask: str | None = None,
     band_iter: int = 0,
+    band_order: int | None = None,
     show_progress: bool | None = None,
     on_entry: Callable[[BandEntry], None] | None = None,
 ) -> Schedule:
@@ -918,7 +950,8 @@ def run_band_schedule(
     Parameters
     ----------
     spec_path : str or Path
-        Spec file (lumped or beam plant with a speed block of at most :data:`MAX_SPEED_BLOCK`).
+        Spec file (lumped or beam plant). Models whose speed block ``2 n_dof`` exceeds
+        :data:`MAX_SPEED_BLOCK` are reduced per band (:mod:`robustgain.speedband`).
     speeds : sequence of float
         Increasing grid in ``unit``; bands start and end on grid speeds.
     out : str or Path
@@ -930,6 +963,9 @@ def run_band_schedule(
         Address of a Dask scheduler.
     band_iter : int
         D-K iterations on the band LFT when every centre candidate fails a band (0: none).
+    band_order : int, optional
+        Kept poles of every reduced band model (default: chosen per band, see
+        :func:`robustgain.speedband.reduced_speed_band_lft`).
     show_progress : bool, optional
         Progress bar over speeds.
     on_entry : callable, optional
@@ -946,12 +982,7 @@ def run_band_schedule(
         intervals between grid speeds that no certified gain covers.
     """
     t0 = time.perf_counter()
-    spec, shash, path, out_p = _prepare(spec_path, out, unit, workers)
-    size = speed_block_size(spec)
-    if size > MAX_SPEED_BLOCK:
-        raise InputError(f"--band: the speed enters {spec.name!r} as a repeated real scalar of size {size} "
-                         f"(2 x {spec.model.n_dof} degrees of freedom); band certificates are practical up to "
-                         f"{MAX_SPEED_BLOCK} (use point mode, or a reduced model)")
+    spec, shash, path, out_p = _prepare(spec_path, out, unit, workers, band_order=band_order)
     speeds = _check_grid(speeds)
     n = len(speeds)
     factor = SPEED_UNITS[unit]
@@ -978,7 +1009,7 @@ def run_band_schedule(
             if (i, j) in probes:
                 return probes[(i, j)]
             d = _read(pfile(i, j))
-            if d is not None and d.get("key") == _probe_key(shash, rad[i], rad[j], band_iter):
+            if d is not None and d.get("key") == _probe_key(shash, rad[i], rad[j], band_iter, band_order):
                 probes[(i, j)] = d
                 return d
             return None
@@ -986,10 +1017,11 @@ def run_band_schedule(
         def prefetch(i: int, ends: Iterable[int]) -> None:
             for j in ends:
                 if cached(i, j) is None and (i, j) not in inflight:
-                    inflight[(i, j)] = runner.submit(probe_task, path, shash, rad[i], rad[j], band_iter)
+                    inflight[(i, j)] = runner.submit(probe_task, path, shash, rad[i], rad[j], band_iter,
+                                                     BAND_MARGINS, band_order)
 
         def store(i: int, j: int, data: dict[str, Any]) -> dict[str, Any]:
-            d = {"schema": SCHEMA, "key": _probe_key(shash, rad[i], rad[j], band_iter), "spec_hash": shash,
+            d = {"schema": SCHEMA, "key": _probe_key(shash, rad[i], rad[j], band_iter, band_order), "spec_hash": shash,
                  "low": speeds[i], "high": speeds[j], "unit": unit, **data, "computed_at": _now()}
             atomic_write_json(pfile(i, j), d)
             probes[(i, j)] = d
@@ -1059,13 +1091,13 @@ def run_band_schedule(
                 continue
             gain = probes[(i, j)]["gain"]
             f = out_p / f"band_{speed_label(speeds[i])}_{speed_label(speeds[j])}.json"
-            k = _band_key(shash, rad[i], rad[j], gain)
+            k = _band_key(shash, rad[i], rad[j], gain, band_order)
             d = _read(f)
             if d is not None and d.get("key") == k:
                 band_files[b] = (f, k, d)
             else:
                 band_files[b] = (f, k, None)
-                futs[b] = runner.submit(band_certificate_task, path, shash, rad[i], rad[j], gain)
+                futs[b] = runner.submit(band_certificate_task, path, shash, rad[i], rad[j], gain, band_order)
         for b, (i, j) in enumerate(plan):
             if i == j:
                 d = point(i)
@@ -1081,6 +1113,7 @@ def run_band_schedule(
                               "method": pr["method"], "mu_rate": pr["mu_rate"],
                               "mu_performance": pr["mu_performance"],
                               "certificate": data["certificate"], "nominal": data["nominal"],
+                              "band_model": data["band_model"], "sampled": data["sampled"],
                               "low_rad_s": rad[i], "high_rad_s": rad[j]}
                     d = BandEntry(speeds[i], speeds[j], unit, f.name, k, shash, result, data["timings"],
                                   _now()).to_dict()

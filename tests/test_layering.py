@@ -12,7 +12,7 @@ LAYERS = [
     {"uncertainty"},
     {"mu"},
     {"plants"},
-    {"lft"},
+    {"lft", "speedband"},
     {"verify"},
     {"aolc", "aac", "fslq"},
     {"schedule", "bench"},

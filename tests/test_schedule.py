@@ -275,12 +275,34 @@ def test_spec_without_structural_model_is_refused(tmp_path, capsys):
     assert rc == 2 and "lumped or beam" in err and len(err.strip().splitlines()) == 1
 
 
-def test_band_mode_refuses_a_speed_block_too_large_for_the_lmi(tmp_path, capsys):
-    # the feed-pump beam rotor has 64 degrees of freedom: the speed would be a repeated r128 block
-    rc = main(["schedule", str(ROOT / "examples" / "feedpump.toml"), "--speeds", "500:6000:200", "--unit", "rpm",
-               "--band", "--out", str(tmp_path / "o")])
+def test_band_mode_on_a_large_rotor_uses_a_reduced_band_model(tmp_path, capsys):
+    """Feed pump (64 DOF, exact speed block r128): each band gets a reduced model with an error block."""
+    out = tmp_path / "o"
+    rc = main(["schedule", str(ROOT / "examples" / "feedpump.toml"), "--speeds", "4000:4200:200", "--unit", "rpm",
+               "--band", "--band-order", "2", "--workers", "1", "--no-plot", "--out", str(out)])
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    assert "band models: 1 reduced from 128 states to a speed block of 4 (2 kept poles + slope)" in text
+    assert "full-model check: 400" in text
+    d = json.loads((out / "band_4000_4200.json").read_text())
+    bm, cert = d["result"]["band_model"], d["result"]["certificate"]
+    assert bm["method"] == "reduced" and bm["structure"] == "r4 f9x7 r1 r1 r1 r1 r1"
+    assert bm["sampled_error"] <= bm["error_bound"]
+    # the 400 full-model plants stay inside the certificate (checked by the run; recorded here)
+    assert d["result"]["sampled"]["robust"]["worst_contraction"] <= cert["convergence_rate"] <= 0.95
+    assert d["result"]["sampled"]["robust"]["worst_ratio"] <= cert["performance_ratio"] <= 1.4
+
+
+@pytest.mark.parametrize(("extra", "match"), [
+    (["--band-order", "2"], "--band-order: only with --band"),
+    (["--band", "--band-order", "300"], "--band-order 300: expected kept poles in 0..128"),
+])
+def test_band_order_is_checked(tmp_path, capsys, extra, match):
+    rc = main(["schedule", str(ROOT / "examples" / "feedpump.toml"), "--speeds", "4000:4200:200", "--unit", "rpm",
+               *extra, "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
-    assert rc == 2 and "size 128" in err and len(err.strip().splitlines()) == 1
+    assert rc == 2 and match in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()
 
 
 def test_speed_block_of_the_two_mass_example():

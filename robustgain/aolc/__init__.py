@@ -9,7 +9,7 @@ from robustgain.aolc.blocks import (
     steady_state_map,
     worst_ratio,
 )
-from robustgain.aolc.compare import CertificateViolation, Comparison, compare_gains, monte_carlo_check
+from robustgain.aolc.compare import CertificateViolation, Comparison, check_plants, compare_gains, monte_carlo_check
 from robustgain.aolc.simulate import AdaptationHistory, simulate_adaptation
 from robustgain.aolc.spec import ConvergentSpec, load_spec
 from robustgain.aolc.synthesis import DKStep, SynthesisResult, default_starts, synthesize
@@ -25,6 +25,7 @@ __all__ = [
     "SynthesisResult",
     "analyze",
     "certified_scale",
+    "check_plants",
     "compare_gains",
     "default_starts",
     "kappa_bound",

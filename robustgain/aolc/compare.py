@@ -21,7 +21,7 @@ from robustgain.errors import InputError, RobustGainError
 from robustgain.lft import UncertainLFT
 from robustgain.progress import progress as _progress
 
-__all__ = ["CertificateViolation", "Comparison", "compare_gains", "grid_deltas", "monte_carlo_check"]
+__all__ = ["CertificateViolation", "Comparison", "check_plants", "compare_gains", "grid_deltas", "monte_carlo_check"]
 
 #: relative slack allowed between a certified bound and a simulated value (rounding only)
 _SLACK = 1e-7
@@ -146,7 +146,16 @@ def monte_carlo_check(
     Returns the sampled worst cases; raises :class:`CertificateViolation` (a bug) otherwise.
     """
     rng = np.random.default_rng(seed)
-    T = g.upper(g.sample_deltas(rng, samples))
+    return check_plants(g.upper(g.sample_deltas(rng, samples)), A, cert, what="of the sampled plants", seed=seed)
+
+
+def check_plants(T: np.ndarray, A: np.ndarray, cert: GainCertificate, *, what: str = "of the plants",
+                 seed: int | None = None) -> dict[str, Any]:
+    """Check a certificate on a stack of plants ``T`` (rate and worst-case ratio below it).
+
+    Returns the worst cases; raises :class:`CertificateViolation` (a bug) otherwise.
+    """
+    samples = T.shape[0]
     m = A.shape[0]
     E = np.eye(m) + A @ T
     contraction = np.linalg.norm(E, ord=2, axis=(-2, -1))
@@ -155,7 +164,7 @@ def monte_carlo_check(
     ratio = np.full(samples, np.inf)
     if stable.any():
         ratio[stable] = worst_ratio(T[stable], A)
-    _check(cert, contraction, ratio, "of the sampled plants", seed)
+    _check(cert, contraction, ratio, what, seed)
     return {"samples": samples, "seed": seed, "fraction_diverged": float(np.mean(~stable)),
             "worst_contraction": float(contraction.max()),
             "worst_ratio": float(ratio[stable].max()) if stable.any() else None}

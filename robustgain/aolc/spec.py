@@ -31,10 +31,11 @@ from typing import Any
 import numpy as np
 
 from robustgain.errors import IllPosedLFTError, InputError, SpecError
-from robustgain.lft import UncertainLFT, dynamic_stiffness_lft, influence_lft, speed_band_lft, state_space_lft
+from robustgain.lft import UncertainLFT, dynamic_stiffness_lft, influence_lft, state_space_lft
 from robustgain.plants.beam import beam_rotor_from_table
 from robustgain.plants.structural import StructuralModel, UncertainTerm
 from robustgain.specfile import Table, load_toml
+from robustgain.speedband import SpeedBandModel, reduced_speed_band_lft, speed_band_model
 from robustgain.uncertainty import UNITS, RealParameter
 
 __all__ = ["ConvergentSpec", "load_spec", "spec_from_table"]
@@ -91,13 +92,25 @@ class ConvergentSpec:
             raise InputError(f"{self.name}: only lumped and beam plants can be re-evaluated at another speed")
         return dynamic_stiffness_lft(self.model, float(speed))
 
-    def band_lft(self, low: float, high: float) -> UncertainLFT:
-        """The design LFT over the speed band ``[low, high]`` (rad/s), speed as a real parameter."""
+    def band_model(self, low: float, high: float, *, order: int | None = None) -> SpeedBandModel:
+        """The design model over the speed band ``[low, high]`` (rad/s), speed as a real parameter.
+
+        Exact (:func:`robustgain.lft.speed_band_lft`) when the speed block ``2 n_dof`` is at
+        most :data:`robustgain.speedband.EXACT_BAND_MAX` and ``order`` is not given;
+        otherwise reduced to ``order`` kept poles with a certified error block
+        (:func:`robustgain.speedband.reduced_speed_band_lft`).
+        """
         if self.model is None:
             raise InputError(f"{self.name}: only lumped and beam plants support speed bands")
         if not 0 < low < high:
             raise InputError(f"speed band: expected 0 < low < high, got [{low:g}, {high:g}] rad/s")
-        return speed_band_lft(self.model, 0.5 * (low + high), 0.5 * (high - low))
+        if order is not None:
+            return reduced_speed_band_lft(self.model, low, high, order=order)
+        return speed_band_model(self.model, low, high)
+
+    def band_lft(self, low: float, high: float, *, order: int | None = None) -> UncertainLFT:
+        """The LFT of :meth:`band_model`."""
+        return self.band_model(low, high, order=order).lft
 
     def at_speed(self, speed: float) -> ConvergentSpec:
         """A copy of the spec at another operating speed (rad/s)."""

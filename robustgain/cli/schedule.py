@@ -48,11 +48,33 @@ def format_schedule(sched: Any, out: str | Path) -> str:
                      + f"; {int(sched.timings.get('probes', 0))} bands tried")
         for lo, hi in sched.gaps:
             lines.append(f"  gap: no certified band covers ({lo:g}, {hi:g}) {u}")
+        lines.extend(_band_model_lines(sched))
     if sched.not_certified:
         lines.append(f"  not certified at {', '.join(f'{s:g}' for s in sched.not_certified)} {u}")
     lines.append(f"  {sched.computed} computed, {reused} reused from {out}; {sched.workers} worker(s), "
                  f"{sched.timings.get('total', 0.0):.1f} s")
     return "\n".join(lines)
+
+
+def _band_model_lines(sched: Any) -> list[str]:
+    """What the band certificates rest on: reduced models and the full-model cross-check."""
+    models = [e.result.get("band_model") for e in sched.entries if not e.is_point]
+    reduced = [b for b in models if b and b.get("method") == "reduced"]
+    lines = []
+    if reduced:
+        blocks = sorted({b.get("speed_block", b["order"]) for b in reduced})
+        orders = sorted({b["order"] for b in reduced})
+        rel = [b["relative_error"] for b in reduced]
+        lines.append(f"  band models: {len(reduced)} reduced from {reduced[0]['full_order']} states to a speed block "
+                     f"of {'/'.join(map(str, blocks))} ({'/'.join(map(str, orders))} kept poles + slope); certified "
+                     f"relative error {min(rel):.2g}-{max(rel):.2g}, covered by a full complex uncertainty block")
+    sampled = [e.result.get("sampled") for e in sched.entries if not e.is_point and e.result.get("sampled")]
+    if sampled:
+        n = sum(x["robust"]["samples"] for x in sampled)
+        worst = max(x["robust"]["worst_contraction"] for x in sampled)
+        lines.append(f"  full-model check: {n} sampled plants over the bands, none beyond its certificate "
+                     f"(worst sampled rate {worst:.4g})")
+    return lines
 
 
 def _workers(text: str | None) -> int:
@@ -82,9 +104,12 @@ def cmd_schedule(args: argparse.Namespace) -> int:
     plot = args.plot or str(out / "schedule.png")
     if Path(plot).suffix.lower() not in (".png", ".pdf", ".svg"):
         raise InputError(f"--plot {plot}: expected a file name ending in .png, .pdf or .svg")
+    if args.band_order is not None and not args.band:
+        raise InputError("--band-order: only with --band (it sets the reduced speed block of band models)")
     common = {"unit": args.unit, "workers": workers, "dask": args.dask, "show_progress": args.progress}
     if args.band:
-        sched = run_band_schedule(args.spec, speeds, out, band_iter=args.band_iter, **common)
+        sched = run_band_schedule(args.spec, speeds, out, band_iter=args.band_iter, band_order=args.band_order,
+                                  **common)
     else:
         sched = run_point_schedule(args.spec, speeds, out, chain=args.chain, **common)
     print(format_schedule(sched, out))
@@ -118,6 +143,9 @@ def register(sub: Any) -> None:
                    help="point mode: warm-start chain length (default 4; results depend on K, not on workers)")
     p.add_argument("--band-iter", type=int, default=0, metavar="N",
                    help="band mode: D-K iterations on the band when the centre gain fails (default 0)")
+    p.add_argument("--band-order", type=int, default=None, metavar="K",
+                   help="band mode, large models: kept poles of the reduced speed block (default: chosen per "
+                   "band, the first of 2/4/6/8 with a relative error bound <= 5e-3)")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory (created; resumed if present)")
     p.add_argument("--plot", metavar="FILE", help="plot file (.png/.pdf/.svg; default DIR/schedule.png)")
     p.add_argument("--no-plot", action="store_true", help="do not write the plot")

@@ -461,9 +461,11 @@ class _MixedRun:
                 return s, lv
             if not self.need_imag and lv.real > 0 and abs(lv.imag) <= 1e-14 * abs(lv):
                 return s, lv
+            if lv.real <= 0 or not np.all(np.isfinite(g)):
+                return None
             gt = np.imag(g / lv)
             n2 = float(gt @ gt)
-            if n2 <= 1e-30 or lv.real <= 0:
+            if n2 <= 1e-30:
                 return None
             step = -th * gt / n2
             for _half in range(4):  # damped: |theta| must decrease

@@ -1,0 +1,152 @@
+"""Reduced speed-band models (robustgain.speedband): exact split, certified error, containment."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from robustgain.aolc import analyze, check_plants, default_starts, synthesize
+from robustgain.aolc.spec import load_spec
+from robustgain.errors import ParameterError
+from robustgain.lft import speed_band_lft
+from robustgain.plants import feedpump_example, two_mass_example
+from robustgain.plants.structural import UncertainTerm
+from robustgain.speedband import (
+    EXACT_BAND_MAX,
+    reduced_speed_band_lft,
+    sample_band_plants,
+    speed_band_model,
+)
+from robustgain.uncertainty import RealParameter
+
+RPM = 2 * np.pi / 60
+
+
+@pytest.fixture(scope="module")
+def pump():
+    return feedpump_example()
+
+
+@pytest.fixture(scope="module")
+def band(pump):
+    """Feed pump, 4000-4400 rpm, 6 kept poles of 128."""
+    return reduced_speed_band_lft(pump, 4000 * RPM, 4400 * RPM, order=6)
+
+
+def test_structure_and_report(band):
+    # 5 stiffness parameters (rank 1 each) and 2 inputs / 4 outputs: a 9 x 7 interconnection
+    # speed block: 6 kept poles + a rank-2 slope of the other 122
+    assert str(band.lft.structure) == "r8 f9x7 r1 r1 r1 r1 r1"
+    assert (band.order, band.slope_rank, band.speed_block, band.full_order, band.exact) == (6, 2, 8, 128, False)
+    d = band.to_dict()
+    assert d["method"] == "reduced" and d["structure"] == str(band.lft.structure)
+    assert 0 < band.relative_error < 0.05 and band.subintervals >= 1
+
+
+def test_split_is_exact_up_to_rounding(band):
+    """G = G_r + E identically: the kept poles plus the residual change reproduce a direct solve."""
+    red = band._reduction
+    scale = np.linalg.norm(red.full(red.centre), 2)
+    for w in np.linspace(band.low, band.high, 23):
+        err = np.linalg.norm(red.full(w) - red.reduced(w) - red.residual_change(w), 2)
+        assert err <= 1e-9 * scale
+
+
+def test_error_bound_holds_on_a_dense_grid_and_is_tight(band):
+    """The certified sup over the band vs the largest error on 2001 speeds (independent direct solves)."""
+    red = band._reduction
+    dense = max(np.linalg.norm(red.full(w) - red.reduced(w), 2) for w in np.linspace(band.low, band.high, 2001))
+    assert dense <= band.error_bound
+    assert band.sampled_error <= band.error_bound
+    # the bound is within 5 % of the sampled sup (measured: 0.05 %): not a loose majorant
+    assert band.error_bound <= 1.05 * dense
+
+
+def test_the_kept_slope_takes_out_most_of_the_far_poles_change(pump, band):
+    """Same kept poles, no slope term: the certified error is several times larger."""
+    flat = reduced_speed_band_lft(pump, band.low, band.high, order=6, max_slope_rank=0, check=False)
+    assert flat.slope_rank == 0 and str(flat.lft.structure).startswith("r6 ")
+    assert flat.error_bound > 3 * band.error_bound  # measured: 18x (0.0200 vs 0.0011)
+
+
+def test_covering_delta_reproduces_the_full_model(pump, band):
+    """Containment, constructively: every full-model plant on the band is F_u of the LFT at a member Delta."""
+    rng = np.random.default_rng(3)
+    speeds, values, T = sample_band_plants(pump, band.low, band.high, rng, 40)
+    s = band.lft.structure
+    for i, w in enumerate(speeds):
+        vals = {"speed": w, **{k: float(v[i]) for k, v in values.items()}}
+        delta = band.covering_delta(vals)
+        blocks = s.split(delta)
+        assert np.linalg.norm(blocks[1], 2) <= 1.0  # the error block is inside its unit ball
+        assert s.is_member(delta, tol=1e-12) and max(abs(b) for b in blocks[2:]) <= 1 + 1e-12
+        assert np.allclose(band.lft.upper(delta), T[i], rtol=0, atol=1e-9 * np.abs(T[i]).max())
+
+
+def test_all_poles_kept_is_the_exact_model():
+    """Exact case: keeping every pole leaves no residual; the LFT equals the exact band LFT's plants."""
+    model = two_mass_example()
+    b = reduced_speed_band_lft(model, 0.8, 0.9, order=4)
+    exact = speed_band_lft(model, 0.85, 0.05)
+    assert b.order == b.full_order == 4 and b.error_bound < 1e-12
+    for w, k1 in [(0.8, 0.5), (0.83, 1.2), (0.9, 1.5)]:
+        assert np.allclose(b.lft.at({"speed": w, "k1": k1}), exact.at({"speed": w, "k1": k1}), atol=1e-12)
+
+
+def test_small_models_stay_exact():
+    b = speed_band_model(two_mass_example(), 0.8, 0.9)
+    assert b.exact and b.to_dict()["method"] == "exact" and str(b.lft.structure) == "r4 r1"
+    assert EXACT_BAND_MAX >= 4
+
+
+def test_automatic_order_meets_its_target(pump):
+    b = reduced_speed_band_lft(pump, 1000 * RPM, 1200 * RPM, rtol=0.02, check=False)
+    assert b.order in (2, 4, 6, 8) and b.relative_error <= 0.02
+
+
+def test_band_certificate_holds_on_the_full_model(pump):
+    """Certificate vs Monte Carlo: a gain certified on the reduced band LFT, checked on full-model plants."""
+    spec = load_spec("examples/feedpump.toml")
+    lo, hi = 4000 * RPM, 4200 * RPM
+    g_c = spec.lft_at(0.5 * (lo + hi))
+    A = synthesize(g_c, spec.eps, spec.ratio, starts=default_starts(g_c, spec.eps)).gain
+    band = reduced_speed_band_lft(pump, lo, hi, order=4)
+    cert = analyze(band.lft, A, eps=spec.eps, ratio=spec.ratio, witness=False)
+    assert cert.meets(spec.eps, spec.ratio)
+    # the band contains the centre: its certificate cannot beat the single-speed one
+    point = analyze(g_c, A, eps=spec.eps, ratio=spec.ratio, witness=False)
+    assert cert.convergence_rate >= point.convergence_rate * (1 - 2e-3)
+    _, _, T = sample_band_plants(pump, lo, hi, np.random.default_rng(0), 300)
+    worst = check_plants(T, A, cert, what="of the full model")  # raises CertificateViolation otherwise
+    assert worst["worst_contraction"] <= cert.convergence_rate
+    assert worst["fraction_diverged"] == 0.0
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"low": 2.0, "high": 1.0}, "0 < low < high"),
+    ({"low": 0.0, "high": 1.0}, "0 < low < high"),
+    ({"low": 1.0, "high": float("nan")}, "0 < low < high"),
+    ({"order": -1}, "order"),
+    ({"order": 5}, "order: expected a whole number of kept poles in 0..4"),
+    ({"order": 2.5}, "order"),
+    ({"rtol": 0.0}, "rtol"),
+])
+def test_bad_arguments_name_the_field(kwargs, match):
+    args = {"low": 0.8, "high": 0.9, **kwargs}
+    with pytest.raises(ParameterError, match=match):
+        reduced_speed_band_lft(two_mass_example(), args.pop("low"), args.pop("high"), **args)
+
+
+def test_uncertain_mass_is_refused():
+    model = two_mass_example()
+    m = model.with_parameters([*model.parameters, UncertainTerm(RealParameter.percent("m1", 1.0, 10), "mass",
+                                                                  np.diag([1.0, 0.0]))])
+    with pytest.raises(ParameterError, match="uncertain mass"):
+        reduced_speed_band_lft(m, 0.8, 0.9)
+
+
+def test_covering_delta_refuses_speeds_outside_the_band(band):
+    with pytest.raises(ParameterError, match="outside the band"):
+        band.covering_delta({"speed": band.high * 1.01})
+    with pytest.raises(ParameterError, match="give the speed"):
+        band.covering_delta({})
