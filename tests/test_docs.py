@@ -32,9 +32,10 @@ def test_doc_example_loads_and_synthesizes(text, tmp_path):
     assert res.spec_met
 
 
-def test_readme_python_snippets_run():
-    readme = Path("README.md").read_text(encoding="utf-8")
-    snippets = re.findall(r"```python\n(.*?)```", readme, flags=re.S)
+@pytest.mark.parametrize("doc", ["README.md", "docs/schedule.md"])
+def test_python_snippets_run(doc):
+    text = Path(doc).read_text(encoding="utf-8")
+    snippets = re.findall(r"```python\n(.*?)```", text, flags=re.S)
     assert snippets
     for code in snippets:
-        exec(compile(code, "README.md", "exec"), {})
+        exec(compile(code, doc, "exec"), {})
