@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -150,3 +152,61 @@ def test_covering_delta_refuses_speeds_outside_the_band(band):
         band.covering_delta({"speed": band.high * 1.01})
     with pytest.raises(ParameterError, match="give the speed"):
         band.covering_delta({})
+
+
+# ----------------------------------------------------------------------------- robustgain analyze --band
+@pytest.fixture(scope="module")
+def pump_gain(tmp_path_factory):
+    """The robust feed-pump gain synthesized at the design speed, 3000 rpm."""
+    from robustgain.cli import main
+
+    out = tmp_path_factory.mktemp("gain") / "gain.json"
+    assert main(["synthesize", "examples/feedpump.toml", "--output", str(out), "--check-samples", "10"]) == 0
+    return out
+
+
+def test_analyze_band_above_the_design_speed_is_certified(pump_gain, tmp_path, capsys):
+    from robustgain.cli import main
+
+    out = tmp_path / "band.json"
+    rc = main(["analyze", "examples/feedpump.toml", "--gain", str(pump_gain), "--band", "3000:3100", "--unit", "rpm",
+               "--output", str(out)])
+    text = capsys.readouterr().out
+    assert rc == 0 and "meets the spec: yes" in text and "reduced model" in text
+    d = json.loads(out.read_text())
+    assert d["band_model"]["method"] == "reduced"
+    # certificate vs Monte Carlo on the full model: sampled worst cases lie below the certified ones
+    assert d["sampled"]["worst_contraction"] <= d["certificate"]["convergence_rate"] <= 0.95
+    assert d["sampled"]["worst_ratio"] <= d["certificate"]["performance_ratio"] <= 1.4
+
+
+def test_gain_certified_at_3000_rpm_diverges_ten_rpm_below(pump_gain, tmp_path, capsys):
+    """The band certificate fails just below the design speed, and the full model confirms it."""
+    from robustgain.cli import main
+
+    out = tmp_path / "band.json"
+    rc = main(["analyze", "examples/feedpump.toml", "--gain", str(pump_gain), "--band", "2990:3000", "--unit", "rpm",
+               "--output", str(out)])
+    assert rc == 0 and "meets the spec: no" in capsys.readouterr().out
+    d = json.loads(out.read_text())
+    assert d["certificate"]["convergence_rate"] > 1.0
+    # sampled full-model plants at stiffness corners diverge (measured: 2.5 %, rho up to 1.09 at 2990 rpm)
+    assert d["sampled"]["fraction_diverged"] > 0 and d["sampled"]["worst_contraction"] > 1.0
+
+
+@pytest.mark.parametrize(("extra", "match"), [
+    (["--band", "3000"], "--band '3000': expected LOW:HIGH"),
+    (["--band", "3100:3000", "--unit", "rpm"], "0 < LOW < HIGH"),
+    (["--band", "3000:3100", "--unit", "rps"], "--unit 'rps'"),
+    (["--unit", "rpm"], "only with --band"),
+    (["--band", "3000:3100", "--band-order", "999"], "--band-order 999: expected kept poles in 0..128"),
+    (["--band", "3000:3100", "--samples", "1"], "--samples 1"),
+])
+def test_analyze_band_bad_input(pump_gain, tmp_path, capsys, extra, match):
+    from robustgain.cli import main
+
+    out = tmp_path / "band.json"
+    rc = main(["analyze", "examples/feedpump.toml", "--gain", str(pump_gain), *extra, "--output", str(out)])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and match in err and len(err.splitlines()) == 1, err
+    assert not out.exists()

@@ -122,19 +122,63 @@ def cmd_synthesize(args: argparse.Namespace) -> int:
     return 0
 
 
+def _parse_band(text: str, unit: str) -> tuple[float, float]:
+    """``LOW:HIGH`` in ``unit`` -> rad/s."""
+    from robustgain.schedule import SPEED_UNITS
+
+    if unit not in SPEED_UNITS:
+        raise InputError(f"--unit {unit!r}: expected one of {', '.join(SPEED_UNITS)}")
+    try:
+        lo, hi = (float(x) for x in text.split(":"))
+    except ValueError:
+        lo = hi = math.nan
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+        raise InputError(f"--band {text!r}: expected LOW:HIGH with 0 < LOW < HIGH (e.g. 4000:4400 --unit rpm)")
+    return lo * SPEED_UNITS[unit], hi * SPEED_UNITS[unit]
+
+
 def cmd_analyze(args: argparse.Namespace) -> int:
-    from robustgain.aolc import analyze
+    from robustgain.aolc import analyze, check_plants
     from robustgain.aolc.spec import load_spec
 
     _check_out(args.output, "--output", (".json",))
+    if args.band is None and (args.band_order is not None or args.unit is not None):
+        raise InputError("--band-order and --unit: only with --band LOW:HIGH")
+    if args.samples < 2:
+        raise InputError(f"--samples {args.samples}: expected at least 2 sampled plants")
     spec = load_spec(args.spec)
     n, m = spec.lft.shape
     A = _load_gain(args.gain, (m, n))
     alpha = args.alpha if args.alpha is not None else spec.alpha
     if alpha is not None and not (math.isfinite(alpha) and alpha > 0):
         raise InputError(f"--alpha: expected a finite number > 0, got {alpha:g}")
-    cert = analyze(spec.lft, A, eps=spec.eps, ratio=spec.ratio, alpha=alpha)
+    extra: dict[str, Any] = {}
     print(f"{spec.name}: gain from {args.gain}")
+    if args.band is None:
+        cert = analyze(spec.lft, A, eps=spec.eps, ratio=spec.ratio, alpha=alpha)
+    else:
+        from robustgain.speedband import sample_band_plants
+
+        unit = args.unit or "rad/s"
+        lo, hi = _parse_band(args.band, unit)
+        if spec.model is None:
+            raise InputError("--band: needs a lumped or beam plant (the model is rebuilt over the band)")
+        n2 = 2 * spec.model.n_dof
+        if args.band_order is not None and not 0 <= args.band_order <= n2:
+            raise InputError(f"--band-order {args.band_order}: expected kept poles in 0..{n2}")
+        band = spec.band_model(lo, hi, order=args.band_order)
+        cert = analyze(band.lft, A, eps=spec.eps, ratio=spec.ratio, alpha=alpha, witness=False)
+        low_txt, high_txt = args.band.split(":")
+        if band.exact:
+            how = f"exact speed-band LFT, blocks '{band.lft.structure}'"
+        else:
+            how = (f"reduced model: {band.order} of {band.full_order} poles + rank-{band.slope_rank} slope, "
+                   f"certified relative error {band.relative_error:.2g} in the error block, "
+                   f"blocks '{band.lft.structure}'")
+        print(f"  over {float(low_txt):g}-{float(high_txt):g} {unit}, every speed: {how}")
+        _, _, T = sample_band_plants(spec.model, lo, hi, np.random.default_rng(0), args.samples)
+        sampled = check_plants(T, A, cert, what="of the full model over the band", seed=0)
+        extra = {"band_model": band.to_dict(), "sampled": sampled}
     print(f"  certified convergence rate    {_fmt(cert.convergence_rate)}   (target {spec.eps:g}, "
           f"mu = {_fmt(cert.mu_rate)})")
     print(f"  certified J_n/J_opt bound     {_fmt(cert.performance_ratio)}   (target {spec.ratio:g}, "
@@ -147,8 +191,14 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         w = cert.unstable_witness
         at = ", ".join(f"{k} = {v:.4g}" for k, v in w["parameters"].items())
         print(f"  fails at {at} (SI): sigma_max(I + A T) = {w['sigma_max']:.4f}, rho = {w['spectral_radius']:.4f}")
+    if extra:
+        smp = extra["sampled"]
+        worst = "-" if smp["worst_ratio"] is None else f"{smp['worst_ratio']:.4g}"
+        print(f"  full model, {smp['samples']} sampled plants over the band: worst sigma_max(I + A T) "
+              f"{smp['worst_contraction']:.4g}, worst J_n/J_opt {worst}, diverging "
+              f"{100 * smp['fraction_diverged']:.1f} %; none beyond the certificate")
     print(f"  meets the spec: {'yes' if cert.meets(spec.eps, spec.ratio) else 'no'}")
-    write_json(args.output, {"certificate": cert.to_dict(), "spec": spec.to_dict()})
+    write_json(args.output, {"certificate": cert.to_dict(), "spec": spec.to_dict(), **extra})
     return 0
 
 
@@ -211,10 +261,18 @@ def register(sub: Any) -> None:
     p.set_defaults(func=cmd_synthesize)
 
     p = sub.add_parser("analyze", help="certify a given gain (rate, performance, kappa)",
-                       description="Certify the convergence rate and performance of a given gain.")
+                       description="Certify the convergence rate and performance of a given gain, at the "
+                       "spec's speed or (--band) over a whole speed band.")
     p.add_argument("spec", help="spec file (TOML)")
     p.add_argument("--gain", required=True, help="result JSON holding 'gain'")
     p.add_argument("--alpha", type=float, help="also compute the seed's finite-alpha bound kappa (Eq. 12)")
+    p.add_argument("--band", metavar="LOW:HIGH",
+                   help="certify over every speed of this band (lumped or beam plants), not at the spec's speed")
+    p.add_argument("--unit", help="unit of --band: rad/s (default), rpm or Hz")
+    p.add_argument("--band-order", type=int, metavar="K",
+                   help="kept poles of a reduced band model (large rotors; default: chosen per band)")
+    p.add_argument("--samples", type=int, default=400,
+                   help="with --band: full-model plants sampled over the band and checked (default 400)")
     p.add_argument("--output", "-o", help="write the certificate JSON here")
     p.set_defaults(func=cmd_analyze)
 
