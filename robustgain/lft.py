@@ -292,8 +292,12 @@ class _FactoredTerms:
     nominal: tuple[float, ...]
 
 
-def _factor_terms(n: int, m: int, p: int, terms: Sequence[_AffineTerm], what: str) -> _FactoredTerms:
-    """Factor each uncertain term's ``[[-dN, dB], [dC, dD]] * radius`` (parameters without width skipped)."""
+def _factor_terms(n: int, m: int, p: int, terms: Sequence[_AffineTerm], what: str,
+                  allow_none: bool = False) -> _FactoredTerms:
+    """Factor each uncertain term's ``[[-dN, dB], [dC, dD]] * radius`` (parameters without width skipped).
+
+    Raises :class:`ParameterError` when no parameter is uncertain, unless ``allow_none``.
+    """
     LA, LC, RX, RU, blocks, params, nominal = [], [], [], [], [], [], []
     for t in terms:
         par = t.parameter
@@ -315,7 +319,10 @@ def _factor_terms(n: int, m: int, p: int, terms: Sequence[_AffineTerm], what: st
         params.append(par)
         nominal.append(par.normalise(par.nominal))
     if not blocks:
-        raise ParameterError(f"{what}: no uncertain parameter (every range has zero width)")
+        if not allow_none:
+            raise ParameterError(f"{what}: no uncertain parameter (every range has zero width)")
+        return _FactoredTerms(np.zeros((n, 0), complex), np.zeros((p, 0), complex), np.zeros((0, n), complex),
+                              np.zeros((0, m), complex), (), (), ())
     return _FactoredTerms(np.hstack(LA), np.hstack(LC), np.vstack(RX), np.vstack(RU), tuple(blocks),
                           tuple(params), tuple(nominal))
 

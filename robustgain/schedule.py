@@ -72,7 +72,7 @@ import numpy as np
 
 from robustgain.errors import InputError
 from robustgain.files import atomic_write_json, atomic_write_text, complex_from_json, to_jsonable
-from robustgain.speedband import EXACT_BAND_MAX
+from robustgain.speedband import EXACT_BAND_MAX, method_settings
 
 __all__ = [
     "BAND_MARGINS",
@@ -232,13 +232,13 @@ def _point_key(shash: str, prefix: Sequence[float]) -> str:
 def _probe_key(shash: str, low: float, high: float, band_iter: int, order: int | None = None) -> str:
     return _digest({"schema": SCHEMA, "mode": "probe", "spec": shash, "band": [repr(low), repr(high)],
                     "band_iter": band_iter, "margins": list(BAND_MARGINS),
-                    "band_order": "auto" if order is None else int(order)})[:32]
+                    "band_order": "auto" if order is None else int(order), "band_model": method_settings()})[:32]
 
 
 def _band_key(shash: str, low: float, high: float, gain_json: Any, order: int | None = None) -> str:
     return _digest({"schema": SCHEMA, "mode": "band", "spec": shash, "band": [repr(low), repr(high)],
                     "gain": gain_json, "band_order": "auto" if order is None else int(order),
-                    "samples": BAND_SAMPLES})[:32]
+                    "band_model": method_settings(), "samples": BAND_SAMPLES})[:32]
 
 
 # ----------------------------------------------------------------------------- worker side
@@ -338,10 +338,11 @@ BAND_SAMPLES = 400
 
 
 def speed_block_size(spec: Any) -> int:
-    """Size of the repeated real speed scalar in :meth:`ConvergentSpec.band_lft` (``2 n_dof``).
+    """Size of the speed block of the *exact* band LFT (``2 n_dof`` for a regular mass matrix).
 
-    The speed enters the first-order descriptor form through ``[[j I, 0], [0, j M + G]]``,
-    of full rank ``2 n_dof`` whenever the mass matrix is regular.
+    The speed enters the first-order descriptor form through ``[[j I, 0], [0, j M + G]]``;
+    above :data:`MAX_SPEED_BLOCK` band mode uses a reduced model instead
+    (:func:`robustgain.speedband.speed_band_model`).
     """
     n = spec.model.n_dof
     Gy = np.zeros((n, n)) if spec.model.gyro is None else spec.model.gyro
@@ -372,7 +373,7 @@ def probe_task(path: str, shash: str, low: float, high: float, band_iter: int = 
         g_c = spec.lft_at(centre)
         band = spec.band_model(low, high, order=order)
         g = band.lft
-    except RobustGainError as exc:  # e.g. the model is singular somewhere in the band
+    except (RobustGainError, np.linalg.LinAlgError) as exc:  # e.g. the model is singular somewhere in the band
         return {"certified": False, "gain": None, "mu_rate": "inf", "mu_performance": "inf",
                 "method": "none", "error": f"{type(exc).__name__}: {exc}",
                 "timings": {"task": time.perf_counter() - t0}}

@@ -53,6 +53,7 @@ from __future__ import annotations
 
 import dataclasses
 import heapq
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -68,6 +69,7 @@ from robustgain.uncertainty import Block, BlockStructure, RealParameter
 __all__ = [
     "EXACT_BAND_MAX",
     "SpeedBandModel",
+    "method_settings",
     "reduced_speed_band_lft",
     "sample_band_plants",
     "speed_band_model",
@@ -86,11 +88,20 @@ DEFAULT_ORDERS = (2, 4, 6, 8)
 #: Default target relative error of the reduced interconnection.
 DEFAULT_RTOL = 5e-3
 
+#: Largest rank of the kept slope of the discarded poles.
+DEFAULT_SLOPE_RANK = 2
+
 #: Slope directions whose change over the band is below this fraction of the target error
 #: are left to the error block.
 SLOPE_FLOOR = 0.25
 
 _MAX_LEAVES = 4096
+
+
+def method_settings() -> dict[str, Any]:
+    """The settings a reduced band model depends on (for the keys of stored results)."""
+    return {"exact_max": EXACT_BAND_MAX, "rtol": DEFAULT_RTOL, "orders": list(DEFAULT_ORDERS),
+            "slope_floor": SLOPE_FLOOR, "max_slope_rank": DEFAULT_SLOPE_RANK, "max_leaves": _MAX_LEAVES}
 
 
 @dataclass(frozen=True)
@@ -163,8 +174,9 @@ class SpeedBandModel:
         w = float(values["speed"])
         if not self.low <= w <= self.high:
             raise ParameterError(f"speed {w:g} rad/s: outside the band [{self.low:g}, {self.high:g}]")
-        delta = self.lft.delta_of(values)
         red = self._reduction
+        named = values if red is None or red.speed_block else {k: v for k, v in values.items() if k != "speed"}
+        delta = self.lft.delta_of(named)
         if red is None:
             return delta
         rs, cs = self.lft.structure.row_slices(), self.lft.structure.col_slices()
@@ -194,8 +206,9 @@ def speed_band_model(model: StructuralModel, low: float, high: float, *, check: 
     (True, 'r4 r1')
     """
     low, high = _check_band(low, high)
-    n2 = band_pencil(model).N1.shape[0]
-    if n2 <= exact_max:
+    N1 = band_pencil(model).N1
+    n2 = N1.shape[0]
+    if int(np.linalg.matrix_rank(N1)) <= exact_max:  # the exact speed block is the rank of N1
         g = speed_band_lft(model, 0.5 * (low + high), 0.5 * (high - low), check=check)
         return SpeedBandModel(g, low, high, g.structure.blocks[0].rows, n2)
     return reduced_speed_band_lft(model, low, high, check=check, **options)
@@ -270,6 +283,9 @@ def _split(P: np.ndarray, Cb: np.ndarray, Bb: np.ndarray, keep: np.ndarray) -> _
         return bool(keep.size) and float(np.min(np.abs(keep - x))) <= tol
 
     T, Q, k = sla.schur(P, output="complex", sort=chosen)
+    if k < keep.size:
+        raise IllPosedLFTError("speed band: the kept poles could not be separated from the others "
+                               "(ill-conditioned poles); try another order")
     T11, T12, T22 = T[:k, :k], T[:k, k:], T[k:, k:]
     X = sla.solve_sylvester(T11, -T22, -T12) if k else np.zeros((0, T.shape[0]))
     Q1, Q2 = Q[:, :k], Q[:, k:]
@@ -301,7 +317,8 @@ def _error_bound(s: _Split, low: float, high: float, centre: float, target: floa
 
     ``D`` is the kept slope (:func:`_with_slope`; zero if none). Also returns the leaf centres.
     On a leaf, the change from ``c_j`` is ``-delta (C2 R_j^2 B2 + D) + O(delta^2)`` with the
-    remainder bounded as in the module notes.
+    remainder bounded as in the module notes. ``inf`` when no finite bound is found (a
+    discarded pole on or next to the band: leaves would shrink to rounding width).
     """
     n2 = s.T22.shape[0]
     if n2 == 0:
@@ -323,18 +340,21 @@ def _error_bound(s: _Split, low: float, high: float, centre: float, target: floa
         RB = R @ s.B2
         CR = s.C2 @ R
         a_j = np.linalg.norm(s.C2 @ RB - Gc - (cj - centre) * D, 2)
+        if not np.isfinite(a_j):
+            return math.inf, centres
         if t < 0.5:
             R2B = R @ RB
             second = rho**2 * np.linalg.norm(CR, 2) * np.linalg.norm(R2B, 2) / (1 - t)
             slack = rho * np.linalg.norm(CR @ RB + D, 2) + second
         else:
             slack = np.inf
-        fine = slack <= max(0.05 * max(worst, a_j), 1e-3 * target)
-        if fine or leaves + len(heap) >= _MAX_LEAVES:
+        if slack <= max(0.05 * max(worst, a_j), 1e-3 * target):
             worst = max(worst, a_j + slack)
             leaves += 1
             centres.append(cj)
             continue
+        if leaves + len(heap) + 2 > _MAX_LEAVES or rho <= 1e-12 * max(abs(centre), high - low):
+            return math.inf, centres  # a discarded pole on or next to the band: no finite bound
         heapq.heappush(heap, (-rho, a, cj))
         heapq.heappush(heap, (-rho, cj, b))
     return float(worst), centres
@@ -348,7 +368,7 @@ def reduced_speed_band_lft(
     order: int | None = None,
     rtol: float = DEFAULT_RTOL,
     orders: tuple[int, ...] = DEFAULT_ORDERS,
-    max_slope_rank: int = 2,
+    max_slope_rank: int = DEFAULT_SLOPE_RANK,
     check: bool = True,
 ) -> SpeedBandModel:
     """A speed-band LFT with ``order`` kept poles and the rest covered by a certified error block.
@@ -360,8 +380,10 @@ def reduced_speed_band_lft(
     low, high : float
         The band, rad/s.
     order : int, optional
-        Poles kept (the size of the speed block). Default: the first of ``orders`` whose
-        relative error bound is at most ``rtol``, else the one with the smallest bound.
+        Poles kept (the speed block is this plus the slope rank). A repeated pole is kept
+        with all its copies, so the count can exceed ``order``. Default: the first of
+        ``orders`` whose relative error bound is at most ``rtol``, else the one with the
+        smallest bound.
     rtol : float
         Target relative error (of the weighted interconnection) when ``order`` is not given.
     orders : tuple of int
@@ -411,13 +433,23 @@ def reduced_speed_band_lft(
             break
     assert best is not None
     s, eps, centres = best
+    if not math.isfinite(eps):
+        raise IllPosedLFTError(f"{red.what}: a discarded pole lies on or next to the band, so the error of the "
+                               f"reduced model has no finite bound; keep more poles (order) or narrow the band")
     red = red.with_split(s)
     # The split is exact up to rounding: measure that rounding against a direct solve of the
-    # full pencil and add it (ten times over) to the certified bound.
-    probe = [*centres[:: max(1, len(centres) // 32)], low, high]
+    # full pencil (at leaf centres, the band ends and next to the kept poles, where it peaks)
+    # and add it ten times over to the certified bound; then check the bound on a grid.
+    near = [w for lam in np.diag(s.T11) for w in (lam.real - abs(lam.imag), lam.real, lam.real + abs(lam.imag))
+            if low <= w <= high]
+    probe = [*centres[:: max(1, len(centres) // 32)], low, high, *near]
     rounding = max(np.linalg.norm(red.full(w) - red.reduced(w) - red.residual_change(w), 2) for w in probe)
     eps_total = (eps + 10.0 * rounding) * (1.0 + 1e-9)
-    sampled = max(np.linalg.norm(red.full(w) - red.reduced(w), 2) for w in np.linspace(low, high, 201))
+    sampled = max(np.linalg.norm(red.full(w) - red.reduced(w), 2) for w in [*np.linspace(low, high, 201), *probe])
+    if not sampled <= eps_total:
+        raise IllPosedLFTError(f"{red.what}: the reduced model misses its own error bound ({sampled:.3g} > "
+                               f"{eps_total:.3g}) -- rounding next to a very lightly damped pole; use the exact "
+                               f"model or a band away from the resonance")
     g = red.lft(eps_total)
     if check:
         g.check_well_posed(red.what)
@@ -450,7 +482,7 @@ class _Reduction:
         pencil = band_pencil(model)
         n2 = pencil.N1.shape[0]
         what = f"plant over {low:g}..{high:g} rad/s"
-        f = _factor_terms(n2, pencil.B.shape[1], pencil.C.shape[0], pencil.terms, what)
+        f = _factor_terms(n2, pencil.B.shape[1], pencil.C.shape[0], pencil.terms, what, allow_none=True)
         q = f.LA.shape[1]
         Cx, Bx = np.vstack([f.RX, pencil.C]), np.hstack([f.LA, pencil.B])
         Dx = np.zeros((Cx.shape[0], Bx.shape[1]), complex)

@@ -60,8 +60,9 @@ def test_error_bound_holds_on_a_dense_grid_and_is_tight(band):
     dense = max(np.linalg.norm(red.full(w) - red.reduced(w), 2) for w in np.linspace(band.low, band.high, 2001))
     assert dense <= band.error_bound
     assert band.sampled_error <= band.error_bound
-    # the bound is within 5 % of the sampled sup (measured: 0.05 %): not a loose majorant
-    assert band.error_bound <= 1.05 * dense
+    # not a loose majorant: refinement stops at 5 % slack per subinterval, plus the rounding
+    # margin (measured: 0.9 % above the dense sup)
+    assert band.error_bound <= 1.10 * dense
 
 
 def test_the_kept_slope_takes_out_most_of_the_far_poles_change(pump, band):
@@ -152,6 +153,88 @@ def test_covering_delta_refuses_speeds_outside_the_band(band):
         band.covering_delta({"speed": band.high * 1.01})
     with pytest.raises(ParameterError, match="give the speed"):
         band.covering_delta({})
+
+
+# ----------------------------------------------------------------------------- edge cases (review findings)
+def _chain(n: int = 10, damping: float = 1.0, gyro: bool = False, damping_parameters: bool = False):
+    """A spring-mass chain, 2 inputs, 3 outputs, two uncertain (stiffness or damping) elements."""
+    from robustgain.plants.structural import StructuralModel
+
+    rng = np.random.default_rng(0)
+    m, k = rng.uniform(0.5, 2, n), rng.uniform(50, 200, n)
+    K = np.diag(k + np.r_[k[1:], 0.0]) - np.diag(k[1:], 1) - np.diag(k[1:], -1)
+    C = damping * (0.02 * 2 * np.sqrt(200) * 0.1 * np.eye(n) + 1e-3 * K)
+    params = []
+    for j, i in enumerate([0, n // 2]):
+        d = np.zeros((n, n))
+        d[i, i] = 1.0
+        params.append(UncertainTerm(RealParameter.percent(f"c{j}", 0.5 * damping, 20), "damping", d)
+                      if damping_parameters
+                      else UncertainTerm(RealParameter.percent(f"k{j}", 30.0, 20), "stiffness", d))
+    G = None
+    if gyro:
+        A = rng.normal(size=(n, n)) * 0.05
+        G = A - A.T
+    B = np.zeros((n, 2))
+    B[1, 0] = B[n - 2, 1] = 1
+    Co = np.zeros((3, n))
+    Co[0, 0] = Co[1, n // 2] = Co[2, n - 1] = 1
+    return StructuralModel(np.diag(m), C, K, B, Co, tuple(params), G)
+
+
+def _dense_sup(band, n=2001, extra=()):
+    red = band._reduction
+    return max(np.linalg.norm(red.full(w) - red.reduced(w), 2)
+               for w in [*np.linspace(band.low, band.high, n), *extra])
+
+
+@pytest.mark.parametrize("kwargs", [{"gyro": True}, {"damping_parameters": True}, {}])
+def test_containment_on_gyroscopic_and_damping_models(kwargs):
+    """Across the first critical speed: the bound holds on a dense grid; F_u at the covering Delta is the model."""
+    model = _chain(**kwargs)
+    w1 = model.undamped_modes({})[0]
+    band = reduced_speed_band_lft(model, 0.9 * w1, 1.1 * w1, order=4)
+    assert _dense_sup(band) <= band.error_bound
+    rng = np.random.default_rng(1)
+    for w in rng.uniform(band.low, band.high, 5):
+        vals = {t.parameter.name: rng.uniform(t.parameter.lo, t.parameter.hi) for t in model.parameters}
+        T = model.influence(w, vals)
+        delta = band.covering_delta({"speed": w, **vals})
+        assert np.allclose(band.lft.upper(delta), T, atol=1e-9 * np.abs(T).max(), rtol=0)
+
+
+def test_very_lightly_damped_kept_pole_keeps_a_valid_bound():
+    """Damping ratio ~1e-8: the split's rounding peaks at the kept pole and is measured there."""
+    model = _chain(damping=1e-6, damping_parameters=True)
+    w1 = model.undamped_modes({})[0]
+    band = reduced_speed_band_lft(model, w1 - 0.3, w1 + 0.2, order=2)
+    lam = np.diag(band._reduction.split.T11)
+    near = [z.real + x * abs(z.imag) for z in lam if band.low <= z.real <= band.high for x in np.linspace(-20, 20, 401)]
+    assert _dense_sup(band, extra=near) <= band.error_bound
+
+
+def test_discarded_pole_on_the_band_is_refused():
+    from robustgain.errors import IllPosedLFTError
+    from robustgain.plants.structural import StructuralModel
+
+    m = _chain()
+    undamped = StructuralModel(m.mass, 0 * m.damping, m.stiffness, m.inputs, m.outputs, m.parameters)
+    w1 = undamped.undamped_modes({})[0]
+    with pytest.raises(IllPosedLFTError, match="no finite bound; keep more poles"):
+        reduced_speed_band_lft(undamped, w1 - 0.3, w1 + 0.1, order=0, check=False)
+
+
+def test_empty_speed_block_and_no_parameters():
+    from robustgain.plants.structural import StructuralModel
+
+    model = two_mass_example()
+    b = reduced_speed_band_lft(model, 0.8, 0.9, order=0, max_slope_rank=0, check=False)  # a large error block
+    assert b.speed_block == 0 and str(b.lft.structure) == "f3x2 r1"
+    delta = b.covering_delta({"speed": 0.85, "k1": 0.7})
+    assert np.allclose(b.lft.upper(delta), model.influence(0.85, {"k1": 0.7}), atol=1e-12)
+    fixed = StructuralModel(model.mass, model.damping, model.stiffness, model.inputs, model.outputs, ())
+    g = reduced_speed_band_lft(fixed, 0.8, 0.9, order=2)  # only the speed is uncertain
+    assert str(g.lft.structure).startswith("r") and g.lft.parameter_names == ["speed"]
 
 
 # ----------------------------------------------------------------------------- robustgain analyze --band
