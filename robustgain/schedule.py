@@ -962,7 +962,9 @@ def run_band_schedule(
     dask : str, optional
         Address of a Dask scheduler.
     band_iter : int
-        D-K iterations on the band LFT when every centre candidate fails a band (0: none).
+        D-K iterations on the band LFT for a one-step band ``[s_i, s_i+1]`` whose centre
+        candidates all fail (0: none). Without them such a step becomes a gap; wider bands
+        are not iterated (their D-K steps cost far more and would only merge bands).
     band_order : int, optional
         Kept poles of every reduced band model (default: chosen per band, see
         :func:`robustgain.speedband.reduced_speed_band_lft`).
@@ -1002,6 +1004,9 @@ def run_band_schedule(
     with _Runner(workers, dask) as runner:
         inflight: dict[tuple[int, int], cf.Future] = {}
 
+        def iters(i: int, j: int) -> int:  # band D-K only where a failure would leave a gap
+            return band_iter if j == i + 1 else 0
+
         def pfile(i: int, j: int) -> Path:
             return out_p / "probes" / f"probe_{speed_label(speeds[i])}_{speed_label(speeds[j])}.json"
 
@@ -1009,7 +1014,7 @@ def run_band_schedule(
             if (i, j) in probes:
                 return probes[(i, j)]
             d = _read(pfile(i, j))
-            if d is not None and d.get("key") == _probe_key(shash, rad[i], rad[j], band_iter, band_order):
+            if d is not None and d.get("key") == _probe_key(shash, rad[i], rad[j], iters(i, j), band_order):
                 probes[(i, j)] = d
                 return d
             return None
@@ -1017,11 +1022,12 @@ def run_band_schedule(
         def prefetch(i: int, ends: Iterable[int]) -> None:
             for j in ends:
                 if cached(i, j) is None and (i, j) not in inflight:
-                    inflight[(i, j)] = runner.submit(probe_task, path, shash, rad[i], rad[j], band_iter,
+                    inflight[(i, j)] = runner.submit(probe_task, path, shash, rad[i], rad[j], iters(i, j),
                                                      BAND_MARGINS, band_order)
 
         def store(i: int, j: int, data: dict[str, Any]) -> dict[str, Any]:
-            d = {"schema": SCHEMA, "key": _probe_key(shash, rad[i], rad[j], band_iter, band_order), "spec_hash": shash,
+            d = {"schema": SCHEMA, "key": _probe_key(shash, rad[i], rad[j], iters(i, j), band_order),
+                 "spec_hash": shash,
                  "low": speeds[i], "high": speeds[j], "unit": unit, **data, "computed_at": _now()}
             atomic_write_json(pfile(i, j), d)
             probes[(i, j)] = d

@@ -319,3 +319,20 @@ def test_api_refuses_a_bad_grid(speeds, tmp_path):
 
     with pytest.raises(InputError, match="speeds"):
         run_point_schedule(SPEC, speeds, tmp_path, show_progress=False)
+
+
+def test_band_iter_closes_a_one_step_gap(tmp_path, capsys):
+    """Feed pump, 1900-2100 rpm: the centre gain fails the band (mu_rate 1.005), 5 band D-K steps certify it."""
+    spec = str(ROOT / "examples" / "feedpump.toml")
+    base = ["schedule", spec, "--speeds", "1900:2100:200", "--unit", "rpm", "--band", "--workers", "1", "--no-plot"]
+    rc = main([*base, "--out", str(tmp_path / "plain")])
+    text = capsys.readouterr().out
+    assert rc == 0 and "gap: no certified band covers (1900, 2100) rpm" in text
+    rc = main([*base, "--band-iter", "5", "--out", str(tmp_path / "iter")])
+    text = capsys.readouterr().out
+    assert rc == 0 and "1 gain(s) cover the range: 1 band gain(s)" in text and "gap" not in text
+    d = json.loads((tmp_path / "iter" / "band_1900_2100.json").read_text())
+    assert d["result"]["method"] == "band D-K" and d["result"]["spec_met"]
+    cert = d["result"]["certificate"]
+    assert cert["convergence_rate"] <= 0.95 and cert["performance_ratio"] <= 1.4
+    assert d["result"]["sampled"]["robust"]["worst_contraction"] <= cert["convergence_rate"]

@@ -142,7 +142,8 @@ def register(sub: Any) -> None:
     p.add_argument("--chain", type=int, default=4, metavar="K",
                    help="point mode: warm-start chain length (default 4; results depend on K, not on workers)")
     p.add_argument("--band-iter", type=int, default=0, metavar="N",
-                   help="band mode: D-K iterations on the band when the centre gain fails (default 0)")
+                   help="band mode: D-K iterations on a one-grid-step band whose centre gain fails, before "
+                   "reporting it as a gap (default 0)")
     p.add_argument("--band-order", type=int, default=None, metavar="K",
                    help="band mode, large models: kept poles of the reduced speed block (default: chosen per "
                    "band, the first of 2/4/6/8 with a relative error bound <= 5e-3)")
