@@ -371,3 +371,13 @@ def test_synthesis_on_the_seed_alpha_block(spec):
     c = res.certificate
     assert res.spec_met and c.convergence_rate <= 0.9 and c.performance_ratio <= 1.25
     assert c.kappa is not None and c.kappa["kappa"] ** 2 == pytest.approx(c.performance_ratio, rel=3e-3)
+
+
+def test_unwritable_plot_leaves_no_result_file(tmp_path, capsys):
+    from robustgain.cli import main
+
+    out = tmp_path / "r.json"
+    rc = main(["synthesize", SPEC, "--output", str(out), "--plot", "/proc/robustgain-nope/h.png"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and "--plot /proc/robustgain-nope/h.png: cannot write there" in err and len(err.splitlines()) == 1
+    assert not out.exists()

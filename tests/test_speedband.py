@@ -268,9 +268,11 @@ def test_gain_certified_at_3000_rpm_diverges_ten_rpm_below(pump_gain, tmp_path, 
     from robustgain.cli import main
 
     out = tmp_path / "band.json"
+    plot = tmp_path / "band.png"
     rc = main(["analyze", "examples/feedpump.toml", "--gain", str(pump_gain), "--band", "2990:3000", "--unit", "rpm",
-               "--output", str(out)])
+               "--output", str(out), "--plot", str(plot)])
     assert rc == 0 and "meets the spec: no" in capsys.readouterr().out
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     d = json.loads(out.read_text())
     assert d["certificate"]["convergence_rate"] > 1.0
     # sampled full-model plants at stiffness corners diverge (measured: 2.5 %, rho up to 1.09 at 2990 rpm)
@@ -282,6 +284,10 @@ def test_gain_certified_at_3000_rpm_diverges_ten_rpm_below(pump_gain, tmp_path, 
     (["--band", "3100:3000", "--unit", "rpm"], "0 < LOW < HIGH"),
     (["--band", "3000:3100", "--unit", "rps"], "--unit 'rps'"),
     (["--unit", "rpm"], "only with --band"),
+    (["--plot", "p.png"], "only with --band"),
+    (["--band", "3000:3100", "--plot", "p.txt"], "--plot p.txt: expected a file name ending in"),
+    # an unwritable plot is refused before the work, so the JSON is not written either
+    (["--band", "3000:3100", "--plot", "/proc/robustgain-nope/p.png"], "cannot write there"),
     (["--band", "3000:3100", "--band-order", "999"], "--band-order 999: expected kept poles in 0..128"),
     (["--band", "3000:3100", "--samples", "1"], "--samples 1"),
 ])

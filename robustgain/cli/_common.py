@@ -11,7 +11,31 @@ from typing import Any
 from robustgain.errors import InputError
 from robustgain.files import atomic_write, atomic_write_json, to_jsonable
 
-__all__ = ["print_json", "save_figure", "write_json"]
+__all__ = ["check_writable", "print_json", "save_figure", "write_json"]
+
+
+def check_writable(path: str | Path | None, flag: str) -> None:
+    """Refuse an output path that cannot be written, *before* any work (nothing half written).
+
+    The directory is created (the write would create it anyway) and a temporary file is
+    made and removed in it; a directory at ``path`` itself is refused too.
+    """
+    if path is None:
+        return
+    import tempfile
+
+    target = Path(path)
+    if target.is_dir():
+        raise InputError(f"{flag} {path}: is a directory; expected a file name")
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".check", dir=target.parent)
+        import os
+
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as exc:
+        raise InputError(f"{flag} {path}: cannot write there ({exc.strerror or exc})") from None
 
 
 def write_json(path: str | Path | None, obj: Any) -> None:

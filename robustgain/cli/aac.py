@@ -40,7 +40,7 @@ from robustgain.aac import (
     stability_map,
     verify_aac,
 )
-from robustgain.cli._common import print_json, save_figure, write_json
+from robustgain.cli._common import check_writable, print_json, save_figure, write_json
 from robustgain.errors import InputError
 
 __all__ = ["register", "run_map", "run_simulate", "run_verify"]
@@ -95,8 +95,8 @@ def _check_outputs(args: argparse.Namespace) -> None:
     """Refuse bad output names before any work, so nothing is half written."""
     if args.plot is not None and Path(args.plot).suffix.lower() not in (".png", ".pdf", ".svg"):
         raise InputError(f"--plot {args.plot}: expected a .png, .pdf or .svg file name")
-    if args.output is not None and Path(args.output).is_dir():
-        raise InputError(f"--output {args.output}: is a directory; expected a file name")
+    check_writable(args.output, "--output")
+    check_writable(args.plot, "--plot")
 
 
 def _finish(args: argparse.Namespace, result: dict[str, Any], text: list[str],

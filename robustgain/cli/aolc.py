@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from robustgain.cli._common import save_figure, write_json
+from robustgain.cli._common import check_writable, save_figure, write_json
 from robustgain.errors import InfeasibleSpecError, InputError
 
 __all__ = ["format_synthesis", "register"]
@@ -84,8 +84,7 @@ def _load_gain(path: str, shape: tuple[int, int]) -> np.ndarray:
 def _check_out(path: str | None, flag: str, suffixes: tuple[str, ...]) -> None:
     if path is not None and Path(path).suffix.lower() not in suffixes:
         raise InputError(f"{flag} {path}: expected a file name ending in {' or '.join(suffixes)}")
-    if path is not None and Path(path).is_dir():  # refuse before the computation, not after it
-        raise InputError(f"{flag} {path}: is a directory")
+    check_writable(path, flag)  # refuse before the computation, not after it
 
 
 def cmd_synthesize(args: argparse.Namespace) -> int:
@@ -142,8 +141,9 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     from robustgain.aolc.spec import load_spec
 
     _check_out(args.output, "--output", (".json",))
-    if args.band is None and (args.band_order is not None or args.unit is not None):
-        raise InputError("--band-order and --unit: only with --band LOW:HIGH")
+    _check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
+    if args.band is None and (args.band_order is not None or args.unit is not None or args.plot is not None):
+        raise InputError("--band-order, --unit and --plot: only with --band LOW:HIGH")
     if args.samples < 2:
         raise InputError(f"--samples {args.samples}: expected at least 2 sampled plants")
     spec = load_spec(args.spec)
@@ -176,9 +176,11 @@ def cmd_analyze(args: argparse.Namespace) -> int:
                    f"certified relative error {band.relative_error:.2g} in the error block, "
                    f"blocks '{band.lft.structure}'")
         print(f"  over {float(low_txt):g}-{float(high_txt):g} {unit}, every speed: {how}")
-        _, _, T = sample_band_plants(spec.model, lo, hi, np.random.default_rng(0), args.samples)
+        speeds, _, T = sample_band_plants(spec.model, lo, hi, np.random.default_rng(0), args.samples)
         sampled = check_plants(T, A, cert, what="of the full model over the band", seed=0)
         extra = {"band_model": band.to_dict(), "sampled": sampled}
+        if args.plot:
+            figure = _band_figure(spec, A, cert, speeds, T, lo, hi, unit, f"{spec.name}: gain from {args.gain}")
     print(f"  certified convergence rate    {_fmt(cert.convergence_rate)}   (target {spec.eps:g}, "
           f"mu = {_fmt(cert.mu_rate)})")
     print(f"  certified J_n/J_opt bound     {_fmt(cert.performance_ratio)}   (target {spec.ratio:g}, "
@@ -199,7 +201,34 @@ def cmd_analyze(args: argparse.Namespace) -> int:
               f"{100 * smp['fraction_diverged']:.1f} %; none beyond the certificate")
     print(f"  meets the spec: {'yes' if cert.meets(spec.eps, spec.ratio) else 'no'}")
     write_json(args.output, {"certificate": cert.to_dict(), "spec": spec.to_dict(), **extra})
+    if args.plot:
+        save_figure(figure, args.plot)
+        print(f"  wrote {args.plot}")
     return 0
+
+
+def _band_figure(spec: Any, A: np.ndarray, cert: Any, speeds: np.ndarray, T: np.ndarray, lo: float, hi: float,
+                 unit: str, title: str) -> Any:
+    """Sampled plants and the worst box corner (up to 64 corners, 101 speeds) over the band."""
+    import itertools
+
+    from robustgain.plots.aolc import plot_band_check
+    from robustgain.schedule import SPEED_UNITS
+
+    m = A.shape[0]
+    E = np.eye(m) + A @ T
+    sigma = np.linalg.norm(E, ord=2, axis=(-2, -1))
+    rho = np.max(np.abs(np.linalg.eigvals(E)), axis=-1)
+    params = [t.parameter for t in spec.model.parameters if t.parameter.is_uncertain]
+    corners = None
+    if len(params) <= 6:
+        grid = np.linspace(lo, hi, 101)
+        worst = [max(np.linalg.norm(np.eye(m) + A @ spec.model.influence(
+            float(w), {p.name: v for p, v in zip(params, c)}), 2)
+            for c in itertools.product(*[(p.lo, p.hi) for p in params])) for w in grid]
+        corners = (grid / SPEED_UNITS[unit], np.array(worst))
+    return plot_band_check(speeds / SPEED_UNITS[unit], sigma, rho, certified=cert.convergence_rate,
+                           target=spec.eps, unit=unit, corners=corners, title=title)
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -273,6 +302,9 @@ def register(sub: Any) -> None:
                    help="kept poles of a reduced band model (large rotors; default: chosen per band)")
     p.add_argument("--samples", type=int, default=400,
                    help="with --band: full-model plants sampled over the band and checked (default 400)")
+    p.add_argument("--plot", metavar="FILE",
+                   help="with --band: sigma_max(I + A T) of the sampled plants and the worst box corner "
+                   "against speed (.png/.pdf/.svg)")
     p.add_argument("--output", "-o", help="write the certificate JSON here")
     p.set_defaults(func=cmd_analyze)
 

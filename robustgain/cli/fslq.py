@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from robustgain.cli._common import print_json, save_figure, write_json
+from robustgain.cli._common import check_writable, print_json, save_figure, write_json
 from robustgain.errors import InputError
 from robustgain.fslq import (
     FILTER_STATE_NAMES,
@@ -111,6 +111,15 @@ def register(subparsers: Any) -> None:
 def _check_plot(path: str | None, option: str = "--plot") -> None:
     if path is not None and Path(path).suffix.lower() not in {".png", ".pdf", ".svg"}:
         raise InputError(f"{option} {path}: expected a .png, .pdf or .svg file name")
+    check_writable(path, option)
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Refuse unwritable outputs before any work, so nothing is half written."""
+    check_writable(getattr(args, "output", None), "--output")
+    for flag in ("plot", "frf_plot"):
+        if getattr(args, flag, None) is not None:
+            _check_plot(getattr(args, flag), "--" + flag.replace("_", "-"))
 
 
 def _speed(args: argparse.Namespace, spec) -> tuple[float, float]:
@@ -146,6 +155,7 @@ def _matrix(name: str, K: np.ndarray, cols: tuple[str, ...]) -> str:
 
 # ----------------------------------------------------------------------------- actions
 def run_design(args: argparse.Namespace) -> int:
+    _check_outputs(args)
     spec = load_spec(args.spec)
     rpm, alpha = _speed(args, spec)
     fs, cv = _designs(spec, rpm, alpha)
@@ -176,6 +186,7 @@ def run_design(args: argparse.Namespace) -> int:
 
 
 def run_response(args: argparse.Namespace) -> int:
+    _check_outputs(args)
     _check_plot(args.plot)
     _check_plot(args.frf_plot, "--frf-plot")
     spec = load_spec(args.spec)
@@ -216,6 +227,7 @@ def run_response(args: argparse.Namespace) -> int:
 
 
 def run_verify(args: argparse.Namespace) -> int:
+    _check_outputs(args)
     _check_plot(args.plot)
     spec = load_spec(args.spec)
     rpm, alpha = _speed(args, spec)
@@ -259,6 +271,7 @@ def run_verify(args: argparse.Namespace) -> int:
 
 
 def run_compare(args: argparse.Namespace) -> int:
+    _check_outputs(args)
     if args.spec:
         spec = load_spec(args.spec)
         cmp = compare_with_paper(spec.rotor, spec.unbalance, spec.weights)

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["plot_comparison", "plot_history"]
+__all__ = ["plot_band_check", "plot_comparison", "plot_history"]
 
 
 def _figure(**kw: Any) -> Any:
@@ -59,5 +59,35 @@ def plot_comparison(cmp: Any, *, title: str = "", ratio_target: float | None = N
     axes[0][0].set_ylabel("J_i / J_opt")
     if title:
         fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def plot_band_check(speeds: np.ndarray, contraction: np.ndarray, rho: np.ndarray, *, certified: float,
+                    target: float, unit: str, corners: tuple[np.ndarray, np.ndarray] | None = None,
+                    title: str = "") -> Any:
+    """A gain over a speed band: ``sigma_max(I + A T)`` of sampled full-model plants against speed.
+
+    ``corners`` is an optional ``(speeds, worst)`` curve (the worst plant over the corners of the
+    parameter box at each speed); the certified rate and the target are horizontal lines.
+    """
+    fig = _figure(figsize=(6.4, 3.8))
+    ax = fig.subplots()
+    div = rho >= 1.0
+    ax.plot(speeds[~div], contraction[~div], ".", ms=3, color="tab:blue", alpha=0.6, label="sampled plant")
+    if div.any():
+        ax.plot(speeds[div], contraction[div], "x", ms=4, color="tab:red",
+                label=f"sampled plant, diverges ({100 * div.mean():.1f} %)")
+    if corners is not None:
+        ax.plot(corners[0], corners[1], "-", color="k", lw=1.2, label="worst box corner")
+    if np.isfinite(certified):
+        ax.axhline(certified, color="tab:green", lw=1.5, label=f"certified rate {certified:.4g} (whole band)")
+    ax.axhline(target, color="k", ls=":", lw=0.9, label=f"target {target:g}")
+    ax.axhline(1.0, color="tab:red", ls="--", lw=0.8)
+    ax.set_xlabel(f"speed [{unit}]")
+    ax.set_ylabel("sigma_max(I + A T)")
+    ax.set_title(title or "gain over a speed band", fontsize=10)
+    ax.grid(True, lw=0.3)
+    ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
