@@ -258,7 +258,7 @@ def _load(path: str, shash: str) -> Any:
     return spec
 
 
-def _timeless(cert: Any) -> tuple[dict[str, Any], float]:
+def _dict_and_time(cert: Any) -> tuple[dict[str, Any], float]:
     """A certificate's dict (which carries no timing) and its wall time, kept apart."""
     return cert.to_dict(), float(cert.time)
 
@@ -294,8 +294,8 @@ def point_task(path: str, shash: str, speed: float, warm: Any = None) -> dict[st
         res = synthesize(g, spec.eps, spec.ratio, starts=starts)
     except RobustGainError as exc:
         return to_jsonable({"result": _failed(exc), "timings": {"task": time.perf_counter() - t0}})
-    cert, t_c = _timeless(res.certificate)
-    nom, t_n = _timeless(res.nominal)
+    cert, t_c = _dict_and_time(res.certificate)
+    nom, t_n = _dict_and_time(res.nominal)
     return to_jsonable({
         "result": {"gain": res.gain, "nominal_gain": res.nominal_gain, "spec_met": res.spec_met,
                    "warm_start": warm is not None, "starts": [name for name, _ in starts],
@@ -415,10 +415,10 @@ def band_certificate_task(path: str, shash: str, low: float, high: float, gain: 
     g = band.lft
     A = complex_from_json(gain)
     c_obj = analyze(g, A, eps=spec.eps, ratio=spec.ratio, witness=False)
-    cert, t_c = _timeless(c_obj)
+    cert, t_c = _dict_and_time(c_obj)
     A_nom = nominal_gain(spec.lft_at(0.5 * (low + high)).nominal)
     n_obj = analyze(g, A_nom, eps=spec.eps, ratio=spec.ratio, witness=False)
-    nom, t_n = _timeless(n_obj)
+    nom, t_n = _dict_and_time(n_obj)
     t1 = time.perf_counter()
     _, _, T = sample_band_plants(spec.model, low, high, np.random.default_rng(0), BAND_SAMPLES)
     what = f"of the full model over {low:g}..{high:g} rad/s"
