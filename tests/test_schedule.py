@@ -296,6 +296,8 @@ def test_band_mode_on_a_large_rotor_uses_a_reduced_band_model(tmp_path, capsys):
 @pytest.mark.parametrize(("extra", "match"), [
     (["--band-order", "2"], "--band-order: only with --band"),
     (["--band", "--band-order", "300"], "--band-order 300: expected kept poles in 0..128"),
+    (["--band-iter", "2"], "--band-iter: only with --band"),
+    (["--band", "--band-iter", "-1"], "--band-iter -1: expected"),
 ])
 def test_band_order_is_checked(tmp_path, capsys, extra, match):
     rc = main(["schedule", str(ROOT / "examples" / "feedpump.toml"), "--speeds", "4000:4200:200", "--unit", "rpm",

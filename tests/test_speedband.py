@@ -285,6 +285,7 @@ def test_gain_certified_at_3000_rpm_diverges_ten_rpm_below(pump_gain, tmp_path, 
     (["--band", "3000:3100", "--unit", "rps"], "--unit 'rps'"),
     (["--unit", "rpm"], "only with --band"),
     (["--plot", "p.png"], "only with --band"),
+    (["--samples", "10"], "only with --band"),
     (["--band", "3000:3100", "--plot", "p.txt"], "--plot p.txt: expected a file name ending in"),
     # an unwritable plot is refused before the work, so the JSON is not written either
     (["--band", "3000:3100", "--plot", "/proc/robustgain-nope/p.png"], "cannot write there"),
@@ -296,6 +297,8 @@ def test_analyze_band_bad_input(pump_gain, tmp_path, capsys, extra, match):
 
     out = tmp_path / "band.json"
     rc = main(["analyze", "examples/feedpump.toml", "--gain", str(pump_gain), *extra, "--output", str(out)])
-    err = capsys.readouterr().err.strip()
+    captured = capsys.readouterr()
+    err = captured.err.strip()
     assert rc == 2 and match in err and len(err.splitlines()) == 1, err
+    assert captured.out == ""  # refused before any report starts
     assert not out.exists()

@@ -142,16 +142,27 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 
     _check_out(args.output, "--output", (".json",))
     _check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
-    if args.band is None and (args.band_order is not None or args.unit is not None or args.plot is not None):
-        raise InputError("--band-order, --unit and --plot: only with --band LOW:HIGH")
-    if args.samples < 2:
-        raise InputError(f"--samples {args.samples}: expected at least 2 sampled plants")
+    if args.band is None and (args.band_order is not None or args.unit is not None or args.plot is not None
+                              or args.samples is not None):
+        raise InputError("--band-order, --unit, --samples and --plot: only with --band LOW:HIGH")
+    samples = 400 if args.samples is None else args.samples
+    if samples < 2:
+        raise InputError(f"--samples {samples}: expected at least 2 sampled plants")
+    unit = args.unit or "rad/s"
+    if args.band is not None:
+        lo, hi = _parse_band(args.band, unit)
     spec = load_spec(args.spec)
     n, m = spec.lft.shape
     A = _load_gain(args.gain, (m, n))
     alpha = args.alpha if args.alpha is not None else spec.alpha
     if alpha is not None and not (math.isfinite(alpha) and alpha > 0):
         raise InputError(f"--alpha: expected a finite number > 0, got {alpha:g}")
+    if args.band is not None:
+        if spec.model is None:
+            raise InputError("--band: needs a lumped or beam plant (the model is rebuilt over the band)")
+        n2 = 2 * spec.model.n_dof
+        if args.band_order is not None and not 0 <= args.band_order <= n2:
+            raise InputError(f"--band-order {args.band_order}: expected kept poles in 0..{n2}")
     extra: dict[str, Any] = {}
     print(f"{spec.name}: gain from {args.gain}")
     if args.band is None:
@@ -159,13 +170,6 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     else:
         from robustgain.speedband import sample_band_plants
 
-        unit = args.unit or "rad/s"
-        lo, hi = _parse_band(args.band, unit)
-        if spec.model is None:
-            raise InputError("--band: needs a lumped or beam plant (the model is rebuilt over the band)")
-        n2 = 2 * spec.model.n_dof
-        if args.band_order is not None and not 0 <= args.band_order <= n2:
-            raise InputError(f"--band-order {args.band_order}: expected kept poles in 0..{n2}")
         band = spec.band_model(lo, hi, order=args.band_order)
         cert = analyze(band.lft, A, eps=spec.eps, ratio=spec.ratio, alpha=alpha, witness=False)
         low_txt, high_txt = args.band.split(":")
@@ -176,7 +180,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
                    f"certified relative error {band.relative_error:.2g} in the error block, "
                    f"blocks '{band.lft.structure}'")
         print(f"  over {float(low_txt):g}-{float(high_txt):g} {unit}, every speed: {how}")
-        speeds, _, T = sample_band_plants(spec.model, lo, hi, np.random.default_rng(0), args.samples)
+        speeds, _, T = sample_band_plants(spec.model, lo, hi, np.random.default_rng(0), samples)
         sampled = check_plants(T, A, cert, what="of the full model over the band", seed=0)
         extra = {"band_model": band.to_dict(), "sampled": sampled}
         if args.plot:
@@ -300,7 +304,7 @@ def register(sub: Any) -> None:
     p.add_argument("--unit", help="unit of --band: rad/s (default), rpm or Hz")
     p.add_argument("--band-order", type=int, metavar="K",
                    help="kept poles of a reduced band model (large rotors; default: chosen per band)")
-    p.add_argument("--samples", type=int, default=400,
+    p.add_argument("--samples", type=int, default=None,
                    help="with --band: full-model plants sampled over the band and checked (default 400)")
     p.add_argument("--plot", metavar="FILE",
                    help="with --band: sigma_max(I + A T) of the sampled plants and the worst box corner "

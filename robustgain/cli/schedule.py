@@ -106,6 +106,10 @@ def cmd_schedule(args: argparse.Namespace) -> int:
         raise InputError(f"--plot {plot}: expected a file name ending in .png, .pdf or .svg")
     if args.band_order is not None and not args.band:
         raise InputError("--band-order: only with --band (it sets the reduced speed block of band models)")
+    if args.band_iter and not args.band:
+        raise InputError("--band-iter: only with --band (D-K iterations on one-step bands)")
+    if args.band_iter < 0:
+        raise InputError(f"--band-iter {args.band_iter}: expected a number of D-K iterations >= 0")
     common = {"unit": args.unit, "workers": workers, "dask": args.dask, "show_progress": args.progress}
     if args.band:
         sched = run_band_schedule(args.spec, speeds, out, band_iter=args.band_iter, band_order=args.band_order,
