@@ -196,7 +196,21 @@ def speed_band_model(model: StructuralModel, low: float, high: float, *, check: 
                      exact_max: int = EXACT_BAND_MAX, **options: Any) -> SpeedBandModel:
     """The exact speed-band LFT when its speed block is at most ``exact_max``, else a reduced one.
 
-    ``options`` go to :func:`reduced_speed_band_lft`.
+    Parameters
+    ----------
+    model : StructuralModel
+    low, high : float
+        The band, rad/s.
+    check : bool
+        Certify well-posedness on the whole box (``mu(G11) < 1``).
+    exact_max : int
+        Largest exact speed block (the rank of ``N1``, ``2 n_dof`` for a regular mass matrix).
+    **options
+        Passed to :func:`reduced_speed_band_lft` (``order``, ``rtol``, ...).
+
+    Returns
+    -------
+    SpeedBandModel
 
     Examples
     --------
