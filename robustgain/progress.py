@@ -13,7 +13,7 @@ from typing import TypeVar
 
 from tqdm import tqdm
 
-__all__ = ["progress"]
+__all__ = ["progress", "status"]
 
 T = TypeVar("T")
 
@@ -45,3 +45,20 @@ def progress(
         enabled = sys.stderr.isatty()
     return iter(tqdm(iterable, total=total, desc=desc, disable=not enabled, file=sys.stderr,
                      leave=False, dynamic_ncols=True))
+
+
+def status(desc: str, *, enabled: bool | None = None) -> tqdm:
+    """A counter bar of unknown length on standard error (``update(1)``, ``set_postfix_str``, ``close``).
+
+    Shown under the same rules as :func:`progress`.
+
+    Examples
+    --------
+    >>> bar = status("searching", enabled=False)
+    >>> bar.update(1); bar.close()
+    """
+    if os.environ.get("ROBUSTGAIN_PROGRESS") == "0":
+        enabled = False
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    return tqdm(total=None, desc=desc, disable=not enabled, file=sys.stderr, leave=False, dynamic_ncols=True)

@@ -381,3 +381,17 @@ def test_unwritable_plot_leaves_no_result_file(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert rc == 2 and "--plot /proc/robustgain-nope/h.png: cannot write there" in err and len(err.splitlines()) == 1
     assert not out.exists()
+
+
+def test_analyze_reports_every_search_step_without_changing_the_result(spec, robust):
+    """on_test sees each bisection test; the certified values are the smallest certified x of each search."""
+    seen = []
+    with_cb = analyze(spec.lft, robust.gain, eps=spec.eps, ratio=spec.ratio, witness=False,
+                      on_test=lambda search, x, ok: seen.append((search, x, ok)))
+    plain = analyze(spec.lft, robust.gain, eps=spec.eps, ratio=spec.ratio, witness=False)
+    assert with_cb.convergence_rate == plain.convergence_rate and with_cb.performance_ratio == plain.performance_ratio
+    rate_ok = [x for s, x, ok in seen if s == "rate" and ok]
+    ratio_ok = [x for s, x, ok in seen if s == "ratio" and ok]
+    assert min(rate_ok) == with_cb.convergence_rate
+    assert min(ratio_ok) ** 2 == pytest.approx(with_cb.performance_ratio, rel=1e-12)
+    assert any(not ok for s, _, ok in seen if s == "rate")  # the bisection brackets from below too

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -77,11 +78,13 @@ def certified_scale(
     x_max: float = 1e6,
     x_min: float = 1e-9,
     warm: Scalings | None = None,
+    on_test: Callable[[float, bool], None] | None = None,
 ) -> ScaleCertificate:
     """Smallest ``x >= x_min`` with ``mu(diag(I, I/x) M1) < 1`` verified (bisection with warm starts).
 
     ``mu(M(x))`` is non-increasing in ``x``: a larger ``x`` asks less. ``x_min`` is a floor
-    known a priori (``gamma >= 1``: ``J_n >= J_opt`` always).
+    known a priori (``gamma >= 1``: ``J_n >= J_opt`` always). ``on_test(x, certified)`` is
+    called after every test (progress reports; it does not change the search).
     """
     solves = 0
     best: MuUpperBound | None = None
@@ -100,6 +103,8 @@ def certified_scale(
             ub = min(ub, cold, key=lambda u: u.value)
         if ub.status == "verified":
             warm = ub.scalings
+        if on_test is not None:
+            on_test(xv, bool(ub.value < 1.0 and ub.verified))
         return ub
 
     # bracket
@@ -265,6 +270,7 @@ def analyze(
     alpha: float | None = None,
     rtol: float = 1e-3,
     witness: bool = True,
+    on_test: Callable[[str, float, bool], None] | None = None,
 ) -> GainCertificate:
     """Certify a gain: rate, performance ratio, and (for finite ``alpha``) ``kappa`` of Eq. (12).
 
@@ -282,6 +288,10 @@ def analyze(
         Relative resolution of the searches.
     witness : bool
         Search for an unstable plant (mu lower bound) when the rate is not certified below 1.
+    on_test : callable, optional
+        ``on_test(search, x, certified)`` after every test of the two searches (``search`` is
+        ``"rate"`` or ``"ratio"``, ``x`` the tested rate or ``sqrt`` of the ratio); for progress
+        reports, it does not change the result.
 
     Examples
     --------
@@ -303,14 +313,18 @@ def analyze(
     if alpha is not None:
         _check_alpha(alpha)
     rblk = rate_block(g, A)
-    rate = certified_scale(rblk, x_start=eps or 1.0, rtol=rtol)
+    def report(search: str) -> Callable[[float, bool], None] | None:
+        return None if on_test is None else (lambda x, ok: on_test(search, x, ok))
+
+    rate = certified_scale(rblk, x_start=eps or 1.0, rtol=rtol, on_test=report("rate"))
     perf = None
     ratio_value = math.inf
     if rate.value < 1.0:
         pblk = performance_block(g, A)
         # J_n >= J_opt for every plant (J_opt is the least vibration), so gamma >= 1; with n = m
         # both vanish (P = 0) and the ratio is 1 by convention, as in worst_ratio
-        perf = certified_scale(pblk, x_start=math.sqrt(ratio) if ratio else 1.2, rtol=rtol, x_min=1.0)
+        perf = certified_scale(pblk, x_start=math.sqrt(ratio) if ratio else 1.2, rtol=rtol, x_min=1.0,
+                               on_test=report("ratio"))
         ratio_value = perf.value**2 if math.isfinite(perf.value) else math.inf
     mu_rate = mu_perf = None
     if eps is not None:

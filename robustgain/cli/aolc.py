@@ -168,10 +168,21 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     if args.band is None:
         cert = analyze(spec.lft, A, eps=spec.eps, ratio=spec.ratio, alpha=alpha)
     else:
+        from robustgain.progress import status
         from robustgain.speedband import sample_band_plants
 
         band = spec.band_model(lo, hi, order=args.band_order)
-        cert = analyze(band.lft, A, eps=spec.eps, ratio=spec.ratio, alpha=alpha, witness=False)
+        bar = status(f"certifying over the band ({band.lft.structure})")
+
+        def on_test(search: str, x: float, ok: bool) -> None:
+            bar.update(1)
+            bar.set_postfix_str(f"{search} {x * x if search == 'ratio' else x:.4g}: {'yes' if ok else 'no'}")
+
+        try:
+            cert = analyze(band.lft, A, eps=spec.eps, ratio=spec.ratio, alpha=alpha, witness=False,
+                           on_test=on_test)
+        finally:
+            bar.close()
         low_txt, high_txt = args.band.split(":")
         if band.exact:
             how = f"exact speed-band LFT, blocks '{band.lft.structure}'"
