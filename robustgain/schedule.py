@@ -72,7 +72,7 @@ import numpy as np
 
 from robustgain.errors import InputError
 from robustgain.files import atomic_write_json, atomic_write_text, complex_from_json, to_jsonable
-from robustgain.speedband import EXACT_BAND_MAX, method_settings
+from robustgain.speedband import EXACT_BAND_MAX, exact_speed_block, method_settings
 
 __all__ = [
     "BAND_MARGINS",
@@ -340,14 +340,10 @@ BAND_SAMPLES = 400
 def speed_block_size(spec: Any) -> int:
     """Size of the speed block of the *exact* band LFT (``2 n_dof`` for a regular mass matrix).
 
-    The speed enters the first-order descriptor form through ``[[j I, 0], [0, j M + G]]``;
-    above :data:`MAX_SPEED_BLOCK` band mode uses a reduced model instead
+    Above :data:`MAX_SPEED_BLOCK` band mode uses a reduced model instead
     (:func:`robustgain.speedband.speed_band_model`).
     """
-    n = spec.model.n_dof
-    Gy = np.zeros((n, n)) if spec.model.gyro is None else spec.model.gyro
-    M = spec.model.matrices({t.parameter.name: t.parameter.center for t in spec.model.parameters})[0]
-    return n + int(np.linalg.matrix_rank(1j * M + Gy))
+    return exact_speed_block(spec.model)
 
 
 def probe_task(path: str, shash: str, low: float, high: float, band_iter: int = 0,

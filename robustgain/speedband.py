@@ -69,6 +69,7 @@ from robustgain.uncertainty import Block, BlockStructure, RealParameter
 __all__ = [
     "EXACT_BAND_MAX",
     "SpeedBandModel",
+    "exact_speed_block",
     "method_settings",
     "reduced_speed_band_lft",
     "sample_band_plants",
@@ -220,12 +221,22 @@ def speed_band_model(model: StructuralModel, low: float, high: float, *, check: 
     (True, 'r4 r1')
     """
     low, high = _check_band(low, high)
-    N1 = band_pencil(model).N1
-    n2 = N1.shape[0]
-    if int(np.linalg.matrix_rank(N1)) <= exact_max:  # the exact speed block is the rank of N1
+    if exact_speed_block(model) <= exact_max:
         g = speed_band_lft(model, 0.5 * (low + high), 0.5 * (high - low), check=check)
-        return SpeedBandModel(g, low, high, g.structure.blocks[0].rows, n2)
+        return SpeedBandModel(g, low, high, g.structure.blocks[0].rows, 2 * model.n_dof)
     return reduced_speed_band_lft(model, low, high, check=check, **options)
+
+
+def exact_speed_block(model: StructuralModel) -> int:
+    """Size of the speed block of the exact band LFT: the rank of ``N1 = [[j I, 0], [0, j M + G]]``.
+
+    ``2 n_dof`` for a regular mass matrix.
+
+    >>> from robustgain.plants import two_mass_example
+    >>> exact_speed_block(two_mass_example())
+    4
+    """
+    return int(np.linalg.matrix_rank(band_pencil(model).N1))
 
 
 def _check_band(low: float, high: float) -> tuple[float, float]:
@@ -457,9 +468,10 @@ def reduced_speed_band_lft(
     near = [w for lam in np.diag(s.T11) for w in (lam.real - abs(lam.imag), lam.real, lam.real + abs(lam.imag))
             if low <= w <= high]
     probe = [*centres[:: max(1, len(centres) // 32)], low, high, *near]
-    rounding = max(np.linalg.norm(red.full(w) - red.reduced(w) - red.residual_change(w), 2) for w in probe)
+    error = {w: red.full(w) - red.reduced(w) for w in [*probe, *np.linspace(low, high, 201)]}
+    rounding = max(np.linalg.norm(error[w] - red.residual_change(w), 2) for w in probe)
     eps_total = (eps + 10.0 * rounding) * (1.0 + 1e-9)
-    sampled = max(np.linalg.norm(red.full(w) - red.reduced(w), 2) for w in [*np.linspace(low, high, 201), *probe])
+    sampled = max(np.linalg.norm(e, 2) for e in error.values())
     if not sampled <= eps_total:
         raise IllPosedLFTError(f"{red.what}: the reduced model misses its own error bound ({sampled:.3g} > "
                                f"{eps_total:.3g}) -- rounding next to a very lightly damped pole; use the exact "
@@ -505,9 +517,9 @@ class _Reduction:
             raise IllPosedLFTError(f"{what}: j M + G is singular; a reduced speed band needs a regular mass matrix")
         Fb, (scale, _) = sla.matrix_balance(np.linalg.solve(pencil.N1, pencil.N0), permute=False, separate=True)
         Cb, Bb = Cx * scale, np.linalg.solve(pencil.N1, Bx) / scale[:, None]
-        red = cls(low, high, pencil, Cx, Bx, Dx, f, -Fb, Cb, Bb, np.ones(Cx.shape[0]), np.ones(Bx.shape[1]), 1.0)
-        Gc = red.full(red.centre)
-        if not np.all(np.isfinite(Gc)) or np.linalg.cond(pencil.N0 + red.centre * pencil.N1) > 1e14:
+        Nc = pencil.N0 + 0.5 * (low + high) * pencil.N1
+        Gc = Cx @ np.linalg.solve(Nc, Bx) + Dx
+        if not np.all(np.isfinite(Gc)) or np.linalg.cond(Nc) > 1e14:
             raise IllPosedLFTError(f"{what}: singular at the centre of the band")
         wo, wi = _equilibrate(Gc)
         return cls(low, high, pencil, Cx, Bx, Dx, f, -Fb, wo[:, None] * Cb, Bb * wi, wo, wi,

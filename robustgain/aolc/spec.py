@@ -102,8 +102,6 @@ class ConvergentSpec:
         """
         if self.model is None:
             raise InputError(f"{self.name}: only lumped and beam plants support speed bands")
-        if not 0 < low < high:
-            raise InputError(f"speed band: expected 0 < low < high, got [{low:g}, {high:g}] rad/s")
         if order is not None:
             return reduced_speed_band_lft(self.model, low, high, order=order)
         return speed_band_model(self.model, low, high)

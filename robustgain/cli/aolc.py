@@ -169,6 +169,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         cert = analyze(spec.lft, A, eps=spec.eps, ratio=spec.ratio, alpha=alpha)
     else:
         from robustgain.progress import status
+        from robustgain.schedule import SPEED_UNITS
         from robustgain.speedband import sample_band_plants
 
         band = spec.band_model(lo, hi, order=args.band_order)
@@ -183,14 +184,14 @@ def cmd_analyze(args: argparse.Namespace) -> int:
                            on_test=on_test)
         finally:
             bar.close()
-        low_txt, high_txt = args.band.split(":")
         if band.exact:
             how = f"exact speed-band LFT, blocks '{band.lft.structure}'"
         else:
             how = (f"reduced model: {band.order} of {band.full_order} poles + rank-{band.slope_rank} slope, "
                    f"certified relative error {band.relative_error:.2g} in the error block, "
                    f"blocks '{band.lft.structure}'")
-        print(f"  over {float(low_txt):g}-{float(high_txt):g} {unit}, every speed: {how}")
+        per_unit = SPEED_UNITS[unit]
+        print(f"  over {lo / per_unit:g}-{hi / per_unit:g} {unit}, every speed: {how}")
         speeds, _, T = sample_band_plants(spec.model, lo, hi, np.random.default_rng(0), samples)
         sampled = check_plants(T, A, cert, what="of the full model over the band", seed=0)
         extra = {"band_model": band.to_dict(), "sampled": sampled}
