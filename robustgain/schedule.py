@@ -73,6 +73,7 @@ import numpy as np
 from robustgain.errors import InputError
 from robustgain.files import atomic_write_json, atomic_write_text, complex_from_json, to_jsonable
 from robustgain.speedband import EXACT_BAND_MAX, exact_speed_block, method_settings
+from robustgain.threads import single_blas_thread
 
 __all__ = [
     "BAND_MARGINS",
@@ -442,6 +443,12 @@ def _watch_parent(parent: int) -> None:
     threading.Thread(target=watch, daemon=True, name="robustgain-parent-watch").start()
 
 
+def _with_one_blas_thread(fn: Callable[..., Any], *args: Any) -> Any:
+    """Run a task with one BLAS thread (a worker may have more cores than its share)."""
+    with single_blas_thread():
+        return fn(*args)
+
+
 class _Runner:
     """Runs tasks inline (one worker), in a process pool, or on a Dask cluster."""
 
@@ -469,8 +476,8 @@ class _Runner:
                                                 initializer=_watch_parent, initargs=(os.getpid(),))
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> cf.Future:
-        if self._pool is not None:
-            return self._pool.submit(fn, *args)
+        if self._pool is not None:  # one BLAS thread in every worker (process pool or Dask)
+            return self._pool.submit(_with_one_blas_thread, fn, *args)
         fut: cf.Future = cf.Future()
         try:
             fut.set_result(fn(*args))

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 LAYERS = [
-    {"errors", "specfile", "files", "progress"},
+    {"errors", "specfile", "files", "progress", "threads"},
     {"uncertainty"},
     {"mu"},
     {"plants"},

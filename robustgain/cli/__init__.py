@@ -57,8 +57,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    from robustgain.threads import single_blas_thread
+
     try:
-        return int(args.func(args) or 0)
+        with single_blas_thread():  # dense small LMIs: a threaded BLAS only thrashes
+            return int(args.func(args) or 0)
     except InputError as exc:
         print(f"robustgain {args.command}: error: {exc}", file=sys.stderr)
         return 2

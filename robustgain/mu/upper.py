@@ -27,6 +27,7 @@ import numpy as np
 from robustgain.errors import InputError
 from robustgain.files import complex_to_json
 from robustgain.mu._newton import damped_newton_step
+from robustgain.threads import with_single_blas_thread
 from robustgain.uncertainty import BlockStructure
 
 __all__ = ["SOLVERS", "MuUpperBound", "Scalings", "certify_scalings", "mu_upper_bound"]
@@ -451,6 +452,8 @@ class _NativeLMI:
         self.centering, self.mu, self.relative = 1.0, 1000.0, 1e-2
         #: bound on G (normalised coordinates): max(gfloor, gfactor * current G)
         self.gfloor, self.gfactor = 10.0, 2.0
+        #: lower bound on every D block in the current coordinates (where the current D is I)
+        self.dfloor = 0.5
         d_rows, d_cols, g_rows, a_eq = [], [], [], []
         self.d_index: list[np.ndarray] = []
         self.g_index: list[np.ndarray | None] = []
@@ -546,8 +549,8 @@ class _NativeLMI:
         lam_min = float(np.linalg.eigvalsh((z @ Fflat).reshape(P, P))[0])
         z[-1] = max(0.0, -lam_min) + 0.1 * t + 1e-300
         lin_idx, lin_sign = self.lin_idx, self.lin_sign
-        lin_c = np.where(self.lin_g, gmax, -1e-2)
-        fams = [(idx, E, sign, gmax if kind == "g" else -1e-2) for idx, E, sign, kind in self.families]
+        lin_c = np.where(self.lin_g, gmax, -self.dfloor)
+        fams = [(idx, E, sign, gmax if kind == "g" else -self.dfloor) for idx, E, sign, kind in self.families]
         diag = np.arange(0, P * P, P + 1)
         eye = np.eye(P, dtype=complex)
 
@@ -659,6 +662,15 @@ def _compose(outer: Scalings, inner: Scalings) -> Scalings:
     return Scalings(outer.structure, d, g)
 
 
+def _g_norm(s: BlockStructure, Gt: np.ndarray) -> float:
+    """Largest spectral norm of the G blocks (the solvers bound each block's spectral norm)."""
+    out = 0.0
+    for b, rs, cs in zip(s, s.row_slices(), s.col_slices()):
+        if b.kind == "real":
+            out = max(out, float(np.linalg.norm(Gt[rs, cs], 2)))
+    return out
+
+
 def _towards(s: BlockStructure, Gt: np.ndarray, inner: Scalings, theta: float) -> Scalings:
     """``(1 - theta) (I, Gt) + theta inner``: a point of the segment from the current scaling."""
     d = tuple((1 - theta) * np.eye(x.shape[0]) + theta * x for x in inner.d)
@@ -680,7 +692,7 @@ def _iterate(M: np.ndarray, lmi: _ScalingLMI | _NativeLMI, start: Scalings, rtol
         t = best_value**2
         # solve for Mt / beta at t = 1 (so that solver tolerances and the D, G bounds do not depend on
         # the size of M), then scale back: G = beta * G_n and s = t * s_n
-        args = (Mt / best_value, 1.0, float(np.abs(Gt).max(initial=0.0)) / best_value, Gt / best_value)
+        args = (Mt / best_value, 1.0, _g_norm(best.structure, Gt) / best_value, Gt / best_value)
         inner, sv, st = lmi.solve(*args) if solver == "native" else lmi.solve(*args, solver=solver)
         solves += 1
         solve_time += st
@@ -723,6 +735,7 @@ def _iterate(M: np.ndarray, lmi: _ScalingLMI | _NativeLMI, start: Scalings, rtol
 
 
 # ----------------------------------------------------------------------------- public
+@with_single_blas_thread
 def mu_upper_bound(
     M: np.ndarray,
     structure: BlockStructure | str | Any,
