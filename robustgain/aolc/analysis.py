@@ -35,7 +35,7 @@ from robustgain.lft import UncertainLFT
 from robustgain.mu import MuUpperBound, Scalings, mu_lower_bound, mu_upper_bound
 from robustgain.uncertainty import Block, BlockStructure
 
-__all__ = ["GainCertificate", "ScaleCertificate", "analyze", "certified_scale", "kappa_bound"]
+__all__ = ["GainCertificate", "ScaleCertificate", "analyze", "certified_scale", "kappa_bound", "smallest_scale_for"]
 
 
 @dataclass(frozen=True)
@@ -70,6 +70,34 @@ class ScaleCertificate:
                 "verified": self.verified}
 
 
+def smallest_scale_for(block: ScaledBlock, scalings: Scalings) -> float:
+    """The smallest ``x`` that the fixed ``scalings`` prove, in closed form (``inf`` if none).
+
+    The scaled rows of ``M(x) = diag(I, I/x) M1`` carry the last (full) block, whose G is 0 and
+    whose D is ``d_f I``; so with ``M1 = [Ms; Mf]`` the LMI of :func:`robustgain.mu.certify_scalings`
+    at ``beta = 1`` reads ``A0 + B / x^2 < D_R`` with ``A0 = Ms^H D_s Ms + j(G M1 - M1^H G^H)`` and
+    ``B = d_f Mf^H Mf >= 0``. It holds iff ``R = D_R - A0 > 0`` and
+    ``x^2 > lambda_max(L^-1 B L^-H)`` (``R = L L^H``): a generalized eigenvalue problem.
+    The caller re-verifies the value like any bound.
+    """
+    s = block.structure
+    k = block.scaled_rows
+    DL, DR, G = scalings.D_left(), scalings.D_right(), scalings.G_matrix()
+    M1 = np.asarray(block.M1, dtype=complex)
+    Ms, Mf = M1[:-k], M1[-k:]
+    d_f = float(scalings.d[len(s) - 1][0, 0].real)
+    GM = G @ M1
+    A0 = Ms.conj().T @ DL[:-k, :-k] @ Ms + 1j * (GM - GM.conj().T)
+    R = DR - 0.5 * (A0 + A0.conj().T)
+    try:
+        L = np.linalg.cholesky(R)
+    except np.linalg.LinAlgError:
+        return math.inf
+    Y = np.linalg.solve(L, Mf.conj().T) * math.sqrt(d_f)  # L^-1 Mf^H sqrt(d_f): B-form = Y Y^H
+    lam = float(np.linalg.norm(Y, 2)) ** 2
+    return math.sqrt(lam)
+
+
 def certified_scale(
     block: ScaledBlock,
     *,
@@ -80,64 +108,61 @@ def certified_scale(
     warm: Scalings | None = None,
     on_test: Callable[[float, bool], None] | None = None,
 ) -> ScaleCertificate:
-    """Smallest ``x >= x_min`` with ``mu(diag(I, I/x) M1) < 1`` verified (bisection with warm starts).
+    """Smallest ``x >= x_min`` with ``mu(diag(I, I/x) M1) < 1`` verified.
 
     ``mu(M(x))`` is non-increasing in ``x``: a larger ``x`` asks less. ``x_min`` is a floor
     known a priori (``gamma >= 1``: ``J_n >= J_opt`` always). ``on_test(x, certified)`` is
-    called after every test (progress reports; it does not change the search).
+    called after every mu bound (progress reports; it does not change the search).
+
+    Method: a bracket finds a certified ``x``; then a Dinkelbach iteration on the scale:
+    the scalings that prove ``x_k`` prove every ``x`` above the closed-form
+    :func:`smallest_scale_for` of them (a generalized eigenvalue problem); a mu bound there,
+    warm-started from them, improves the scalings, and so on until ``x`` decreases by less
+    than ``rtol * x / 10``. Each step's ``x`` is re-verified by the mu engine at that ``x``.
+    The bisection this replaces needed 10-12 full mu bounds per search to reach ``rtol``;
+    ``tests/test_aolc_scale.py`` checks both agree (the iteration is never above the bisection).
     """
     solves = 0
-    best: MuUpperBound | None = None
-    x_hi, x_lo = math.inf, 0.0
-    x = max(x_start, x_min)
+    x_lo = 0.0
 
-    def test(xv: float) -> MuUpperBound:
-        nonlocal solves, warm
+    def test(xv: float, initial: Scalings | None) -> MuUpperBound:
+        nonlocal solves
         M = block.matrix(xv)
-        ub = mu_upper_bound(M, block.structure, initial=warm, rtol=1e-6)
+        ub = mu_upper_bound(M, block.structure, initial=initial, rtol=1e-6)
         solves += ub.solves
-        if warm is not None and not (ub.value < 1.0 and ub.verified):
-            # scalings from a distant x can stall the iteration: decide a failure from a cold start
-            cold = mu_upper_bound(M, block.structure, rtol=1e-6)
-            solves += cold.solves
-            ub = min(ub, cold, key=lambda u: u.value)
-        if ub.status == "verified":
-            warm = ub.scalings
         if on_test is not None:
             on_test(xv, bool(ub.value < 1.0 and ub.verified))
         return ub
 
-    # bracket
+    def ok(ub: MuUpperBound) -> bool:
+        return ub.value < 1.0 and ub.verified
+
+    # bracket: a certified x
+    x = max(x_start, x_min)
     while True:
-        ub = test(x)
-        if ub.value < 1.0 and ub.verified:
-            x_hi, best = x, ub
+        ub = test(x, warm)
+        if ok(ub):
             break
-        x_lo = x
+        x_lo = max(x_lo, x)
         if x >= x_max:
             return ScaleCertificate(math.inf, None, x_lo, solves)
+        # the bound at x tells how far to go: mu(M(x')) <= mu(M(x)) x / x' roughly for the scaled rows
         x = min(x_max, x * max(2.0, min(ub.value, 1e3) * 1.5))
-    # shrink from above until failure, then bisect
-    if x_lo == 0.0:
-        y = x_hi
-        while True:
-            if y <= x_min:
-                return ScaleCertificate(x_hi, best, 0.0, solves)
-            y = max(y * 0.5, x_min)
-            ub = test(y)
-            if ub.value < 1.0 and ub.verified:
-                x_hi, best = y, ub
-            else:
-                x_lo = y
-                break
-    while (x_hi - x_lo) > rtol * x_hi:
-        xm = 0.5 * (x_lo + x_hi)
-        ub = test(xm)
-        if ub.value < 1.0 and ub.verified:
-            x_hi, best = xm, ub
-        else:
-            x_lo = xm
-    return ScaleCertificate(x_hi, best, x_lo, solves)
+    best_x, best = x, ub
+    # Dinkelbach on the scale
+    for _ in range(50):
+        x_new = max(smallest_scale_for(block, best.scalings) * (1.0 + 1e-9), x_min)
+        if not x_new < best_x:
+            break
+        ub = test(x_new, best.scalings)
+        if not ok(ub):  # rounding at the boundary: the closed form is not certified there
+            x_lo = max(x_lo, x_new)
+            break
+        gain = (best_x - x_new) / best_x
+        best_x, best = x_new, ub
+        if x_new <= x_min or gain < 0.1 * rtol:
+            break
+    return ScaleCertificate(best_x, best, x_lo, solves)
 
 
 def _sigma_bound(g: UncertainLFT) -> ScaleCertificate:

@@ -33,7 +33,11 @@ from robustgain.uncertainty import BlockStructure
 __all__ = ["SOLVERS", "MuUpperBound", "Scalings", "certify_scalings", "mu_upper_bound"]
 
 #: relative margin added to the generalized eigenvalue so that the LMI is strictly negative
-_MARGIN = 1e-10
+_MARGIN = 1e-13
+#: trust region of one LMI step (both solver paths solve the same problem): every D block
+#: ``>= DFLOOR I`` in the current coordinates (``trace(D_R) = P`` there), every G block of
+#: spectral norm ``<= max(GFLOOR, GFACTOR * current)``
+DFLOOR, GFLOOR, GFACTOR = 0.5, 10.0, 10.0
 
 
 # ----------------------------------------------------------------------------- scalings
@@ -292,10 +296,11 @@ class _ScalingLMI:
     on ``D`` and ``G`` that keep the set compact.
     """
 
-    def __init__(self, s: BlockStructure) -> None:
+    def __init__(self, s: BlockStructure, dfloor: float = DFLOOR, gbound: float | None = None) -> None:
         import cvxpy as cp
 
         self.structure = s
+        self.gbound = gbound  # a fixed bound on G (None: the trust region of the native solver)
         P, Q = s.delta_shape
         self.Mt = cp.Parameter((Q, P), complex=True)
         self.t = cp.Parameter(nonneg=True)
@@ -308,13 +313,12 @@ class _ScalingLMI:
                 d = cp.Variable((b.rows, b.rows), hermitian=True) if b.rows > 1 else cp.Variable((1, 1))
                 dL_blocks.append(d)
                 dR_blocks.append(d)
-                cons.append(d >> 1e-2 * np.eye(b.rows))
-                cons.append(d << 1e7 * np.eye(b.rows))
+                cons.append(d >> dfloor * np.eye(b.rows))
             else:
                 d = cp.Variable((1, 1))
                 dL_blocks.append(d * np.eye(b.cols) if b.cols > 1 else d)
                 dR_blocks.append(d * np.eye(b.rows) if b.rows > 1 else d)
-                cons += [d >= 1e-2, d <= 1e7]
+                cons += [d >= dfloor]
             self.dvars.append(d)
             if b.kind == "real":
                 g = cp.Variable((b.rows, b.rows), hermitian=True) if b.rows > 1 else cp.Variable((1, 1))
@@ -372,7 +376,7 @@ class _ScalingLMI:
 
         self.Mt.value = Mt
         self.t.value = t
-        self.gmax.value = max(1e4, 10.0 * g_now)
+        self.gmax.value = max(GFLOOR, GFACTOR * g_now) if self.gbound is None else self.gbound
         t0 = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -433,7 +437,7 @@ class _NativeLMI:
     Variables are the real coordinates ``z`` of the D and G blocks and ``s``; the
     constraints are one dense ``P x P`` LMI
     ``F(z) = s I + t D_R - Mt^H D_L Mt - j(G Mt - Mt^H G^H) >= 0``, the block bounds
-    ``D_b >= 1e-2 I``, ``-gmax I <= G_b <= gmax I`` and ``trace(D_R) = P``. The Newton
+    ``D_b >= DFLOOR I``, ``-gmax I <= G_b <= gmax I`` and ``trace(D_R) = P``. The Newton
     system has one row per scaling parameter, so a step costs ``O(m P^3 + m^2 P^2)``
     for ``m`` parameters (a conic solver in primal form factors a dense block of the
     size of the PSD cone instead). Damped Newton steps on the self-concordant barrier,
@@ -450,10 +454,13 @@ class _NativeLMI:
         self.P, self.Q, self.gap = P, Q, gap
         #: centering tolerance (Newton decrement), barrier weight factor, relative stop
         self.centering, self.mu, self.relative = 1.0, 1000.0, 1e-2
-        #: bound on G (normalised coordinates): max(gfloor, gfactor * current G)
-        self.gfloor, self.gfactor = 10.0, 2.0
-        #: lower bound on every D block in the current coordinates (where the current D is I)
-        self.dfloor = 0.5
+        #: lower bound on every D block in the current coordinates (where the current D is I): a trust
+        #: region. Measured on 42 random structures with real blocks against a plain D,G LMI bisection:
+        #: with 1e-2 the composed steps drive cond(D) to ~1e8 within 3-5 solves and the iteration stalls
+        #: up to 12 % above the optimum; with 0.5 none ends above it
+        self.dfloor = DFLOOR
+        #: bound on G (normalised coordinates): max(gfloor, gfactor * current G), spectral norm per block
+        self.gfloor, self.gfactor = GFLOOR, GFACTOR
         d_rows, d_cols, g_rows, a_eq = [], [], [], []
         self.d_index: list[np.ndarray] = []
         self.g_index: list[np.ndarray | None] = []
@@ -549,8 +556,9 @@ class _NativeLMI:
         lam_min = float(np.linalg.eigvalsh((z @ Fflat).reshape(P, P))[0])
         z[-1] = max(0.0, -lam_min) + 0.1 * t + 1e-300
         lin_idx, lin_sign = self.lin_idx, self.lin_sign
-        lin_c = np.where(self.lin_g, gmax, -self.dfloor)
-        fams = [(idx, E, sign, gmax if kind == "g" else -self.dfloor) for idx, E, sign, kind in self.families]
+        dfloor = self.dfloor
+        lin_c = np.where(self.lin_g, gmax, -dfloor)
+        fams = [(idx, E, sign, gmax if kind == "g" else -dfloor) for idx, E, sign, kind in self.families]
         diag = np.arange(0, P * P, P + 1)
         eye = np.eye(P, dtype=complex)
 
@@ -640,10 +648,60 @@ def _solver_name(solver: str | None) -> str:
 
 
 def _lmi_for(s: BlockStructure, solver: str = "native") -> _ScalingLMI | _NativeLMI:
-    key = (str(s), "native" if solver == "native" else "cvxpy")
+    """The LMI step for ``s``: ``"native"``, a CVXPY solver name, or ``"polish"`` (no trust region)."""
+    kind = solver if solver in ("native", "polish") else "cvxpy"
+    key = (str(s), kind)
     if key not in _LMI_CACHE:
-        _LMI_CACHE[key] = _NativeLMI(s) if solver == "native" else _ScalingLMI(s)
+        if kind == "native":
+            _LMI_CACHE[key] = _NativeLMI(s)
+        elif kind == "polish":
+            _LMI_CACHE[key] = _ScalingLMI(s, dfloor=_POLISH_DFLOOR, gbound=_POLISH_GBOUND)
+        else:
+            _LMI_CACHE[key] = _ScalingLMI(s)
     return _LMI_CACHE[key]
+
+
+#: the polish step (Clarabel, balanced coordinates) allows D blocks down to this (trace(D) = P) and |G| to that
+_POLISH_DFLOOR, _POLISH_GBOUND = 1e-9, 1e9
+
+
+def _polish(M: np.ndarray, run: _Run, balanced: Scalings, rtol: float, max_solves: int) -> _Run:
+    """Dinkelbach steps without a trust region, solved by Clarabel in the balanced coordinates.
+
+    Where the sup of the bound sits at a singular D (a repeated real block whose scaling wants a
+    null direction), the trust-region steps of the native solver converge linearly and then stall
+    in ill-conditioned coordinates. One interior-point solve in the balanced coordinates reaches
+    condition numbers of 1e8 safely; each step is re-verified like every other.
+    """
+    s = balanced.structure
+    lmi = _lmi_for(s, "polish")
+    best, best_value, best_cert = run.scalings, run.value, run.certificate
+    history, solves, solve_time = list(run.history), run.solves, run.solve_time
+    converged = run.converged
+    Mb, _ = balanced.normalised(M)
+    for _ in range(max_solves):
+        # the current best scaling expressed in the balanced coordinates (the start does not matter
+        # to an interior-point method; only the data do)
+        inner, sv, st = lmi.solve(Mb / best_value, 1.0, solver="CLARABEL")
+        solves += 1
+        solve_time += st
+        if inner is None:
+            break
+        inner = Scalings(s, inner.d, tuple(None if g is None else g * best_value for g in inner.g))
+        try:
+            cand = _compose(balanced, inner)
+        except np.linalg.LinAlgError:
+            break
+        value, cert = certify_scalings(M, cand)
+        if not value < best_value:
+            break
+        improvement = (best_value - value) / best_value
+        best, best_value, best_cert = cand, value, cert
+        history.append(value)
+        if improvement < rtol or sv > -rtol:
+            converged = True
+            break
+    return _Run(best, best_value, best_cert, history, solves, solve_time, converged)
 
 
 def _compose(outer: Scalings, inner: Scalings) -> Scalings:
@@ -671,6 +729,36 @@ def _g_norm(s: BlockStructure, Gt: np.ndarray) -> float:
     return out
 
 
+THETAS = (1.0, 0.3, 0.1)  # steps tried along the segment to a solve's solution (longer ones stall)
+#: largest eigenvalue ratio of one D block in a warm start
+_WARM_COND = 1e3
+
+
+def _check_options(rtol: float, max_solves: int) -> None:
+    if isinstance(rtol, bool) or not isinstance(rtol, (int, float, np.floating)) or not 0 < rtol < 1:
+        raise InputError(f"rtol: expected a number in (0, 1), got {rtol!r}")
+    if isinstance(max_solves, bool) or not isinstance(max_solves, (int, np.integer)) or max_solves < 1:
+        raise InputError(f"max_solves: expected an integer >= 1, got {max_solves!r}")
+
+
+def _conditioned(sc: Scalings) -> Scalings:
+    """A warm start with every D block's eigenvalue ratio clipped to ``_WARM_COND``.
+
+    A chain of warm starts (a frequency sweep) can drive a repeated block's D towards singular,
+    where the sup of the bound sits at a neighbouring point; at the next point those coordinates
+    are too badly conditioned for any solver. Any D > 0 is valid: this only moves the start.
+    """
+    d = []
+    for x in sc.d:
+        if x.shape[0] == 1:
+            d.append(x)
+            continue
+        w, V = np.linalg.eigh(0.5 * (x + x.conj().T))
+        w = np.maximum(w, w.max() / _WARM_COND)
+        d.append((V * w) @ V.conj().T)
+    return Scalings(sc.structure, tuple(d), sc.g)
+
+
 def _towards(s: BlockStructure, Gt: np.ndarray, inner: Scalings, theta: float) -> Scalings:
     """``(1 - theta) (I, Gt) + theta inner``: a point of the segment from the current scaling."""
     d = tuple((1 - theta) * np.eye(x.shape[0]) + theta * x for x in inner.d)
@@ -679,14 +767,29 @@ def _towards(s: BlockStructure, Gt: np.ndarray, inner: Scalings, theta: float) -
     return Scalings(s, d, g)
 
 
+@dataclass
+class _Run:
+    """One Dinkelbach run of :func:`_iterate`."""
+
+    scalings: Scalings
+    value: float
+    certificate: float
+    history: list[float]
+    solves: int
+    solve_time: float
+    #: True when the run stopped because no scaling does better (to rtol), False when it stopped
+    #: on a failed solve or a step that did not certify an improvement (a stall)
+    converged: bool
+
+
 def _iterate(M: np.ndarray, lmi: _ScalingLMI | _NativeLMI, start: Scalings, rtol: float, max_solves: int,
-             solver: str = "native"):
-    """Dinkelbach-type iteration from ``start``; returns ``(start, _, history, best, solves, solve_time)``."""
+             solver: str = "native") -> _Run:
+    """Dinkelbach-type iteration of LMI solves from ``start``."""
     best = start
     best_value, best_cert = certify_scalings(M, best)
     history = [best_value]
     solves, solve_time, stalls = 0, 0.0, 0
-    prev_improvement = 0.0
+    converged, small = False, 0
     while solves < max_solves and 0 < best_value < math.inf:
         Mt, Gt = best.normalised(M)
         t = best_value**2
@@ -707,7 +810,7 @@ def _iterate(M: np.ndarray, lmi: _ScalingLMI | _NativeLMI, start: Scalings, rtol
         # the step from the current point (D = I, G = Gt) to the solution: every point of the segment
         # improves on the current one in exact arithmetic; when the end point is too badly conditioned to
         # be certified (huge G, D at its bound), a shorter step often is
-        for theta in (1.0, 0.3, 0.1) if solver == "native" else (1.0,):
+        for theta in THETAS if solver == "native" else (1.0,):
             step = inner if theta == 1.0 else _towards(best.structure, Gt, inner, theta)
             try:
                 c_try = _compose(best, step)
@@ -716,22 +819,26 @@ def _iterate(M: np.ndarray, lmi: _ScalingLMI | _NativeLMI, start: Scalings, rtol
             v_try, cert_try = certify_scalings(M, c_try)
             if v_try < value:
                 value, cand, cert = v_try, c_try, cert_try
-            if value < best_value:
+            if value < best_value and theta <= 1.0:
                 break
         if cand is None or not value < best_value:
+            # the solve itself found nothing better: converged; a positive s (worse than the current
+            # point, which is feasible with s <= 0) is a failed solve: stalled
+            converged = abs(sv) <= rtol * t
             break
         improvement = (best_value - value) / best_value
         best, best_value, best_cert = cand, value, cert
         history.append(value)
-        if improvement < rtol or sv > -rtol * t:  # no scaling in the section does better (to rtol)
+        if sv > -rtol * t:  # the solve found no scaling that does better (to rtol)
+            converged = sv <= rtol * t
             break
-        # the iteration converges superlinearly (Dinkelbach): when the improvements shrink like
-        # r_{k+1} ~ r_k^2 / r_{k-1} and the predicted next one is below rtol, one more solve buys nothing
-        if solver == "native" and prev_improvement and improvement < 1e-4 and (
-                improvement**2 / prev_improvement < 0.1 * rtol):
-            break
-        prev_improvement = improvement
-    return start, None, history, (best, best_value, best_cert), solves, solve_time
+        if improvement < rtol:  # a short step (the full one did not certify): stalled after three
+            small += 1
+            if small >= 3:
+                break
+            continue
+        small = 0
+    return _Run(best, best_value, best_cert, history, solves, solve_time, converged)
 
 
 # ----------------------------------------------------------------------------- public
@@ -783,8 +890,22 @@ def mu_upper_bound(
     """
     t_start = time.perf_counter()
     name = _solver_name(solver)
+    _check_options(rtol, max_solves)
     s = BlockStructure.coerce(structure)
     M = s.check_matrix(M)
+    if not np.all(np.isfinite(M)):
+        raise InputError("M: every entry must be finite (got NaN or inf)")
+    amax = float(np.abs(M).max(initial=0.0))
+    if amax > 2.0**300 or 0.0 < amax < 2.0**-300:
+        # mu(c M) = |c| mu(M) with D unchanged and G scaled by c: solve for M / 2^k (exact), scale back;
+        # the certificate stays that of M / 2^k (its LMI for M would be 4^k times larger, beyond range)
+        k = math.frexp(amax)[1]
+        ub = mu_upper_bound(M * 2.0**-k, s, rtol=rtol, max_solves=max_solves, initial=initial, solver=solver)
+        sc = ub.scalings
+        sc = Scalings(s, sc.d, tuple(None if g is None else g * 2.0**k for g in sc.g))
+        return MuUpperBound(math.ldexp(ub.value, k), sc, ub.certificate, ub.status, ub.solves,
+                            ub.solve_time, time.perf_counter() - t_start,
+                            tuple(math.ldexp(h, k) for h in ub.history))
     smax = float(np.linalg.norm(M, 2)) if M.size else 0.0
     trivial = Scalings.identity(s)
     if smax == 0.0:
@@ -795,19 +916,23 @@ def mu_upper_bound(
                             (value,))
     lmi = _lmi_for(s, name)
     balanced = _balanced_scalings(M, s)
-    runs = [_iterate(M, lmi, initial if initial is not None and str(initial.structure) == str(s) else balanced,
-                     rtol, max_solves, name)]
-    if runs[0][0] is not balanced and len(runs[0][2]) <= 2:
-        # a degenerate warm start (e.g. extreme D ratios from a neighbouring problem) can
-        # stall the first solve: start again from the balanced scaling, keep the better
+    warm = initial is not None and str(initial.structure) == str(s)
+    runs = [_iterate(M, lmi, _conditioned(initial) if warm else balanced, rtol, max_solves, name)]
+    if warm and not runs[0].converged:
+        # a warm start (scalings of a neighbouring problem, possibly nearly singular there) that
+        # stalls is not evidence of anything: start again from the balanced scaling, keep the better
         runs.append(_iterate(M, lmi, balanced, rtol, max_solves, name))
-    if name == "native" and all(len(r[2]) <= 1 for r in runs):
+    if name == "native" and all(len(r.history) <= 1 for r in runs):
         # the barrier method made no verified progress at all: let Clarabel try
         runs.append(_iterate(M, _lmi_for(s, "CLARABEL"), balanced, rtol, max_solves, "CLARABEL"))
-    best, best_value, best_cert = min((r[3] for r in runs), key=lambda r: r[1])
-    history = [v for r in runs for v in r[2]]
-    solves = sum(r[4] for r in runs)
-    solve_time = sum(r[5] for r in runs)
+    top = min(runs, key=lambda r: r.value)
+    if name == "native" and not top.converged and s.has_real:
+        i = runs.index(top)
+        runs[i] = top = _polish(M, top, balanced, rtol, 4)
+    best, best_value, best_cert = top.scalings, top.value, top.certificate
+    history = [v for r in runs for v in r.history]
+    solves = sum(r.solves for r in runs)
+    solve_time = sum(r.solve_time for r in runs)
     if not np.isfinite(best_value) or best_value >= smax:
         value, cert = certify_scalings(M, trivial)  # D = I, G = 0: sigma_max(M), always valid
         return MuUpperBound(value, trivial, cert, "trivial", solves, solve_time,
