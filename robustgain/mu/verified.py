@@ -177,32 +177,38 @@ def _pow2_scaling(diag: np.ndarray) -> np.ndarray:
     return np.ldexp(1.0, -(e // 2))
 
 
-def _cholesky_bound(H: np.ndarray, err: float) -> float:
+def _cholesky_bound(H: np.ndarray, err: float, hint: float = 0.0) -> float:
     """Proven lower bound of ``lambda_min(T)`` for any Hermitian ``T`` with ``||T - H||_2 <= err``.
 
     ``H`` is exactly Hermitian with a real, positive, equilibrated diagonal (``[1/2, 2)``).
+    The shift is the smallest that the a-priori bound allows, or ``hint`` when that is
+    larger and the Cholesky test still succeeds with it (a larger proven bound).
     Returns ``-inf`` when the shifted Cholesky test fails.
     """
     n = H.shape[0]
-    d = H.diagonal().real.copy()
+    d = H.diagonal().real
+    dl = d.tolist()
     theta = _theta(n)
-    tr = _up(float(d.sum()) * (1.0 + _g(n + 1)))
+    g1 = 1.0 + _g(n + 1)
     tiny = (4 * n * (n + 2) + n + 8) * _ETA
-    need = _up(_up(theta * tr) + _up(2 * _U * float(d.max())))
+    need = _up(_up(theta * _up(sum(dl) * g1)) + _up(2 * _U * max(dl)))
     need = _up(_up(need + err) + tiny)
-    sigma = _up(need * (1.0 + 2.0**-12))
-    A = H.copy()
-    h = d - sigma  # the diagonal that zpotrf sees (rounded)
-    A.flat[:: n + 1] = h
-    if not np.all(h > 0):
-        return -_INF
-    _, info = zpotrf(A, lower=1, clean=0, overwrite_a=1)
-    if info != 0:
-        return -_INF
-    used = _up(theta * _up(float(h.sum()) * (1.0 + _g(n + 1))))
-    used = _up(used + _up(2 * _U * float(h.max())))
-    used = _up(_up(used + err) + tiny)
-    return _down(sigma - used)
+    sigma_min = _up(need * (1.0 + 2.0**-12))
+    for sigma in ((hint, sigma_min) if hint > sigma_min else (sigma_min,)):
+        h = d - sigma  # the diagonal that zpotrf sees (rounded)
+        hl = h.tolist()
+        if not min(hl) > 0:
+            continue
+        A = H.copy()
+        A.flat[:: n + 1] = h
+        _, info = zpotrf(A, lower=1, clean=0, overwrite_a=1)
+        if info != 0:
+            continue
+        used = _up(theta * _up(sum(hl) * g1))
+        used = _up(used + _up(2 * _U * max(hl)))
+        used = _up(_up(used + err) + tiny)
+        return _down(sigma - used)
+    return -_INF
 
 
 def _inflate(k: int) -> float:
@@ -215,9 +221,10 @@ def _check(name: str, X: object, shape: tuple[int, int] | None = None) -> np.nda
         raise InputError(f"{name}: expected a 2-D matrix, got an array of shape {A.shape}")
     if shape is not None and A.shape != shape:
         raise InputError(f"{name}: expected shape {shape}, got {A.shape}")
-    if not np.all(np.isfinite(A)):
+    A = A.astype(complex)
+    if not np.isfinite(A).all():
         raise InputError(f"{name}: contains NaN or infinite entries")
-    return A.astype(complex)
+    return A
 
 
 def _hermitian_part(D: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
@@ -229,15 +236,25 @@ def _hermitian_part(D: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
     return Dh, 2 * _U * np.abs(Dh) + 2 * _ETA
 
 
-def _prove_pd(D: np.ndarray) -> tuple[float, np.ndarray | None]:
-    """Proven lower bound of ``lambda_min(S He(D) S)`` and ``s``; ``(-inf, None)`` if not proved."""
-    Dh, E = _hermitian_part(D)
+def _is_diagonal(D: np.ndarray) -> bool:
+    return np.count_nonzero(D) == np.count_nonzero(D.diagonal())
+
+
+def _prove_pd(Dh: np.ndarray, E: np.ndarray | None) -> tuple[float, np.ndarray | None]:
+    """Proven lower bound of ``lambda_min(S He(D) S)`` and ``s`` (``Dh = fl(He D)``, error ``E``).
+
+    ``(-inf, None)`` when not proved.
+    """
     d = Dh.diagonal().real
     if not np.all(d > 0):
         return -_INF, None
     s = _pow2_scaling(d)
+    if E is None and _is_diagonal(Dh):
+        # exactly Hermitian and diagonal: He D = diag(d) with d > 0, and s^2 d is exact
+        # unless it is subnormal (then it is at most eta too large)
+        return _down(float(np.min(s * s * d)) - _ETA), s
     H = (s[:, None] * Dh) * s[None, :]
-    n = D.shape[0]
+    n = Dh.shape[0]
     err = n * _ETA
     if E is not None:
         err = _up(_up(float(np.max(s * (E @ s))) * _inflate(n)) + err)
@@ -245,7 +262,12 @@ def _prove_pd(D: np.ndarray) -> tuple[float, np.ndarray | None]:
 
 
 class _LMI:
-    """The parts of ``A(beta2)`` that do not depend on ``beta2``, with their error bounds."""
+    """The parts of ``A(beta2)`` that do not depend on ``beta2``, with their error bounds.
+
+    ``A(beta2) = beta2 He(D_R) - He(X)``, ``X = M^H D_L M + j (G M - M^H G^H)``; stored:
+    ``Xh = fl(He fl(X))`` (exactly Hermitian), ``DRh = fl(He D_R)`` and elementwise
+    bounds ``FX >= |Xh - He X|`` and ``FDR`` with ``|fl(b DRh) - b He D_R| <= |b| FDR``.
+    """
 
     def __init__(self, M: object, D_L: object, D_R: object, G: object) -> None:
         M = _check("M", M)
@@ -257,68 +279,86 @@ class _LMI:
         G = _check("G", G, (P, Q))
         self.P, self.Q = P, Q
         self.k = P + Q
-        self.DR = D_R
-        self.dl_bound, _ = _prove_pd(D_L)
-        self.dr_bound, self.sr = _prove_pd(D_R)
+        DLh, EDL = _hermitian_part(D_L)
+        DRh, EDR = _hermitian_part(D_R)
+        self.dl_bound, _ = _prove_pd(DLh, EDL)
+        self.dr_bound, self.sr = _prove_pd(DRh, EDR)
         self.d_ok = self.dl_bound > 0 and self.dr_bound > 0
         if not self.d_ok:
             return
+        self.DRh = DRh
+        self.dr_diagonal = EDR is None and _is_diagonal(DRh)
         aM = np.abs(M)
-        Y = D_L @ M
-        Z = M.conj().T @ Y
-        W = G @ M
-        K = W - W.conj().T
-        X = Z + 1j * K
         c = _SQRT2 * _g(2 * Q)
-        EW = c * (np.abs(G) @ aM)
-        EX = c * (aM.T @ (np.abs(Y) + np.abs(D_L) @ aM)) + (EW + EW.T) + 2 * _U * (np.abs(K) + np.abs(X))
-        self.X = X
-        self.FX = 0.5 * (EX + EX.T) + 8 * (self.k + 4) * _ETA
-        aDR = np.abs(D_R)
-        self.FD = aDR + aDR.T  # 2 Sym|D_R|, for the 2u beta2 |D_R| term
-        self.aDR = aDR
+        # X is formed with D_L itself: He(M^H D_L M) = M^H He(D_L) M, so bounding |fl(X) - X|
+        # and taking the Hermitian part proves the statement about He(D_L)
+        Y = D_L @ M
+        X = M.conj().T @ Y
+        EX = c * (aM.T @ (np.abs(Y) + np.abs(D_L) @ aM))
+        if G.any():
+            W = G @ M
+            K = W - W.conj().T
+            X = X + 1j * K
+            EW = c * (np.abs(G) @ aM)
+            EX = EX + (EW + EW.T) + (2 * _U) * (np.abs(K) + np.abs(X))
+        Xh = 0.5 * (X + X.conj().T)
+        self.Xh = Xh
+        self.FX = 0.5 * (EX + EX.T) + (2 * _U) * np.abs(Xh) + 8 * (self.k + 4) * _ETA
+        FDR = _U * np.abs(DRh)
+        if EDR is not None:
+            FDR = FDR + EDR
+        self.FDR = FDR
+        self.aDR = np.abs(DRh)
 
     def form(self, beta2: float) -> tuple[np.ndarray, float, np.ndarray] | None:
-        """``(H = fl(S Ch S), e, s)``, ``||S (He A) S - H||_2 <= e``; None if ``Ch`` has a diagonal <= 0."""
-        C = beta2 * self.DR - self.X
-        Ch = 0.5 * (C + C.conj().T)
-        d = Ch.diagonal().real
-        if not np.all(d > 0) or not np.all(np.isfinite(C)):
+        """``(H = fl(S C S), e, s)``, ``||S (He A) S - H||_2 <= e``; None if ``C`` has a diagonal <= 0."""
+        C = beta2 * self.DRh - self.Xh  # exactly Hermitian: both terms are
+        d = C.diagonal().real
+        if not np.all(d > 0) or not np.isfinite(C).all():
             return None
         s = _pow2_scaling(d)
-        aC = np.abs(C)
-        # E s with E = FX + u beta2 FD + 2u (|C| + |C|^T)
-        Es = self.FX @ s + (_U * abs(beta2)) * (self.FD @ s) + (2 * _U) * (aC @ s + aC.T @ s)
+        # E s with E = FX + |beta2| FDR + 2u |C| (the subtraction)
+        Es = self.FX @ s + abs(beta2) * (self.FDR @ s) + (2 * _U) * (np.abs(C) @ s)
         e = _up(_up(float(np.max(s * Es)) * _inflate(self.k)) + 2 * self.P * _ETA)
-        H = (s[:, None] * Ch) * s[None, :]
+        H = np.outer(s, s) * C
         return H, e, s
 
-    def attempt(self, beta2: float) -> tuple[float, np.ndarray | None]:
-        """Proven lower bound ``ell`` of ``lambda_min(S (He A) S)`` (``-inf`` if not proved) and ``s``."""
+    def attempt(self, beta2: float, hint: float = 0.0) -> tuple[float, np.ndarray | None]:
+        """Proven lower bound ``ell`` of ``lambda_min(S (He A) S)`` (``-inf`` if not proved) and ``s``.
+
+        ``hint``: a generalised margin that is expected to hold; the Cholesky shift is then
+        tried at half of it (in the coordinates of ``S``) first.
+        """
         got = self.form(beta2)
         if got is None:
             return -_INF, None
         H, e, s = got
-        return _cholesky_bound(H, e), s
+        sig = 0.0
+        if hint > 0:
+            sig = 0.5 * hint * float(np.min(s * s * self.DRh.diagonal().real))
+        return _cholesky_bound(H, e, sig), s
 
     def to_margin(self, ell: float, s: np.ndarray) -> float:
         """``ell / t`` with ``t >= lambda_max(S (He D_R) S)``, rounded down (the loose margin)."""
-        t = float(np.max(s * (self.aDR @ s)))
+        if self.dr_diagonal:
+            t = float(np.max(s * s * self.aDR.diagonal()))
+        else:
+            t = float(np.max(s * (self.aDR @ s)))
         t = _up(t * (1.0 + _g(2 * self.P + 8)))
         return _down(ell / t)
 
     def estimate(self, beta2: float) -> float:
         """Estimate (not proved) of the smallest generalised eigenvalue of ``(He A, He D_R)``."""
-        C = beta2 * self.DR - self.X
-        Ch = 0.5 * (C + C.conj().T)
-        s = self.sr
-        H = (s[:, None] * Ch) * s[None, :]
-        Dh = 0.5 * (self.DR + self.DR.conj().T)
-        Dn = (s[:, None] * Dh) * s[None, :]
+        C = beta2 * self.DRh - self.Xh
         try:
-            L = np.linalg.cholesky(Dn)
-            Li = np.linalg.inv(L)
-            lam = np.linalg.eigvalsh(Li @ H @ Li.conj().T)
+            if self.dr_diagonal:
+                r = 1.0 / np.sqrt(self.DRh.diagonal().real)
+                lam = np.linalg.eigvalsh(np.outer(r, r) * C)
+            else:
+                s = self.sr
+                L = np.linalg.cholesky(np.outer(s, s) * self.DRh)
+                Li = np.linalg.inv(L) * s[None, :]
+                lam = np.linalg.eigvalsh(Li @ C @ Li.conj().T)
         except np.linalg.LinAlgError:
             return math.nan
         return float(lam[0])
@@ -383,24 +423,21 @@ def proven_lmi_margin(M: object, D_L: object, D_R: object, G: object, beta2: flo
     lmi = _LMI(M, D_L, D_R, G)
     if not lmi.d_ok:
         return -_INF
-    ell, s = lmi.attempt(b)
+    est = lmi.estimate(b)
+    if math.isfinite(est) and est > 0:
+        # A(b) - m D_R = A(b - m): a proof at b2 = b - m proves the margin b - b2 at b; leave
+        # the proof at b2 the room it needs (about n^2 u relative, the Cholesky shift)
+        room = 2.0**-30 * abs(b)
+        b2 = b - (est - room if est > 2.0 * room else 0.5 * est)
+        if b2 < b:
+            ell2, s2 = lmi.attempt(b2)
+            if ell2 > 0:
+                gap = _down(b - b2)  # exact when b2 is within a factor 2 of b (Sterbenz)
+                return _down(gap + lmi.to_margin(ell2, s2))
+    ell, s = lmi.attempt(b, hint=est if math.isfinite(est) else 0.0)
     if not ell > 0:
         return -_INF
-    loose = lmi.to_margin(ell, s)
-    est = lmi.estimate(b)
-    if not (math.isfinite(est) and est > 2.0 * loose):
-        return loose
-    best = loose
-    for frac in (1.0 - 2.0**-20, 0.5):
-        b2 = b - est * frac
-        if not b2 < b:
-            break
-        ell2, s2 = lmi.attempt(b2)
-        if ell2 > 0:
-            gap = _down(b - b2)  # exact when b2 is within a factor 2 of b (Sterbenz)
-            best = max(best, _down(gap + lmi.to_margin(ell2, s2)))
-            break
-    return best
+    return lmi.to_margin(ell, s)
 
 
 def prove_upper_bound(M: object, D_L: object, D_R: object, G: object,
@@ -448,18 +485,20 @@ def prove_upper_bound(M: object, D_L: object, D_R: object, G: object,
     lmi = _LMI(M, D_L, D_R, G)
     if not lmi.d_ok:
         return _INF, math.nan
-    ell, s = lmi.attempt(b)
+    est = lmi.estimate(b)
+    if not math.isfinite(est):
+        est = 0.0
+    ell, s = lmi.attempt(b, hint=est)
     if ell > 0:
         return b, lmi.to_margin(ell, s)
-    est = lmi.estimate(b)
-    deficit = max(-est, 0.0) if math.isfinite(est) else 0.0
+    deficit = max(-est, 0.0)
     scale = max(abs(b), deficit, 2.0**-900)
     extra = 2.0**-40 * scale
     for _ in range(200):
         b2 = _up(_up(b + deficit) + extra)
         if not math.isfinite(b2):
             break
-        ell, s = lmi.attempt(b2)
+        ell, s = lmi.attempt(b2, hint=extra)
         if ell > 0:
             return b2, lmi.to_margin(ell, s)
         extra *= 4.0
