@@ -177,6 +177,16 @@ def _pow2_scaling(diag: np.ndarray) -> np.ndarray:
     return np.ldexp(1.0, -(e // 2))
 
 
+def _min_shift(d: list[float], err: float) -> float:
+    """The smallest Cholesky shift the a-priori bound allows (diagonal ``d``, error ``err``)."""
+    n = len(d)
+    theta = _theta(n)
+    tiny = (4 * n * (n + 2) + n + 8) * _ETA
+    need = _up(_up(theta * _up(sum(d) * (1.0 + _g(n + 1)))) + _up(2 * _U * max(d)))
+    need = _up(_up(need + err) + tiny)
+    return _up(need * (1.0 + 2.0**-12))
+
+
 def _cholesky_bound(H: np.ndarray, err: float, hint: float = 0.0) -> float:
     """Proven lower bound of ``lambda_min(T)`` for any Hermitian ``T`` with ``||T - H||_2 <= err``.
 
@@ -187,13 +197,10 @@ def _cholesky_bound(H: np.ndarray, err: float, hint: float = 0.0) -> float:
     """
     n = H.shape[0]
     d = H.diagonal().real
-    dl = d.tolist()
     theta = _theta(n)
     g1 = 1.0 + _g(n + 1)
     tiny = (4 * n * (n + 2) + n + 8) * _ETA
-    need = _up(_up(theta * _up(sum(dl) * g1)) + _up(2 * _U * max(dl)))
-    need = _up(_up(need + err) + tiny)
-    sigma_min = _up(need * (1.0 + 2.0**-12))
+    sigma_min = _min_shift(d.tolist(), err)
     for sigma in ((hint, sigma_min) if hint > sigma_min else (sigma_min,)):
         h = d - sigma  # the diagonal that zpotrf sees (rounded)
         hl = h.tolist()
@@ -312,15 +319,18 @@ class _LMI:
 
     def form(self, beta2: float) -> tuple[np.ndarray, float, np.ndarray] | None:
         """``(H = fl(S C S), e, s)``, ``||S (He A) S - H||_2 <= e``; None if ``C`` has a diagonal <= 0."""
-        C = beta2 * self.DRh - self.Xh  # exactly Hermitian: both terms are
-        d = C.diagonal().real
-        if not np.all(d > 0) or not np.isfinite(C).all():
-            return None
-        s = _pow2_scaling(d)
-        # E s with E = FX + |beta2| FDR + 2u |C| (the subtraction)
-        Es = self.FX @ s + abs(beta2) * (self.FDR @ s) + (2 * _U) * (np.abs(C) @ s)
-        e = _up(_up(float(np.max(s * Es)) * _inflate(self.k)) + 2 * self.P * _ETA)
-        H = np.outer(s, s) * C
+        with np.errstate(over="ignore", invalid="ignore"):
+            C = beta2 * self.DRh - self.Xh  # exactly Hermitian: both terms are
+            d = C.diagonal().real
+            if not np.all(d > 0) or not np.isfinite(C).all():
+                return None
+            s = _pow2_scaling(d)
+            # E s with E = FX + |beta2| FDR + 2u |C| (the subtraction)
+            Es = self.FX @ s + abs(beta2) * (self.FDR @ s) + (2 * _U) * (np.abs(C) @ s)
+            e = _up(_up(float(np.max(s * Es)) * _inflate(self.k)) + 2 * self.P * _ETA)
+            H = np.outer(s, s) * C
+            if not (math.isfinite(e) and np.isfinite(H).all()):  # outside the range of the proof
+                return None
         return H, e, s
 
     def attempt(self, beta2: float, hint: float = 0.0) -> tuple[float, np.ndarray | None]:
@@ -335,8 +345,21 @@ class _LMI:
         H, e, s = got
         sig = 0.0
         if hint > 0:
-            sig = 0.5 * hint * float(np.min(s * s * self.DRh.diagonal().real))
+            with np.errstate(over="ignore"):
+                sig = 0.5 * hint * float(np.min(s * s * self.DRh.diagonal().real))
+            sig = sig if math.isfinite(sig) else 0.0
         return _cholesky_bound(H, e, sig), s
+
+    def room(self, beta2: float) -> float:
+        """Estimate of the generalised margin the proof needs near ``beta2`` (its minimal shift)."""
+        got = self.form(beta2)
+        if got is None:
+            return 2.0**-30 * abs(beta2)
+        H, e, s = got
+        sig = _min_shift(H.diagonal().real.tolist(), e)
+        with np.errstate(over="ignore"):
+            room = sig / float(np.min(s * s * self.DRh.diagonal().real))
+        return max(room, 2.0**-52 * abs(beta2))
 
     def to_margin(self, ell: float, s: np.ndarray) -> float:
         """``ell / t`` with ``t >= lambda_max(S (He D_R) S)``, rounded down (the loose margin)."""
@@ -427,9 +450,10 @@ def proven_lmi_margin(M: object, D_L: object, D_R: object, G: object, beta2: flo
     if math.isfinite(est) and est > 0:
         # A(b) - m D_R = A(b - m): a proof at b2 = b - m proves the margin b - b2 at b; leave
         # the proof at b2 the room it needs (about n^2 u relative, the Cholesky shift)
-        room = 2.0**-30 * abs(b)
-        b2 = b - (est - room if est > 2.0 * room else 0.5 * est)
-        if b2 < b:
+        room = 4.0 * lmi.room(b)
+        for b2 in ((b - (est - room), b - 0.5 * est) if est > 2.0 * room else (b - 0.5 * est,)):
+            if not b2 < b:
+                continue
             ell2, s2 = lmi.attempt(b2)
             if ell2 > 0:
                 gap = _down(b - b2)  # exact when b2 is within a factor 2 of b (Sterbenz)
