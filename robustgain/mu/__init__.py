@@ -8,6 +8,7 @@ perturbation (``det(I - M Delta) = 0``, checked); ``mu_bounds`` returns both.
 from robustgain.mu.bounds import MuBounds, mu_bounds
 from robustgain.mu.lower import MuLowerBound, mu_lower_bound
 from robustgain.mu.upper import MuUpperBound, Scalings, certify_scalings, mu_upper_bound
+from robustgain.mu.verified import prove_upper_bound, proven_lmi_margin
 
 __all__ = [
     "MuBounds",
@@ -18,4 +19,6 @@ __all__ = [
     "mu_bounds",
     "mu_lower_bound",
     "mu_upper_bound",
+    "prove_upper_bound",
+    "proven_lmi_margin",
 ]
