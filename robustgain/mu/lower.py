@@ -55,6 +55,7 @@ References
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -65,6 +66,7 @@ import scipy.optimize
 
 from robustgain.errors import StructureError
 from robustgain.files import complex_to_json, to_jsonable
+from robustgain.mu.verified import eigenvalue_enclosure
 from robustgain.uncertainty import BlockStructure
 
 __all__ = ["MuLowerBound", "mu_lower_bound"]
@@ -77,6 +79,7 @@ RESIDUAL_TOL = 1e-10
 #: compared with ``||M Delta||``).
 ABS_RESIDUAL_TOL = 1e-8
 _TINY = 1e-300
+_U = 2.0**-53
 _SCREEN_ITER = 8  # ascent iterations of the first stage (real blocks)
 _FULL_RUNS = 2  # runs continued to convergence (real blocks)
 _SMALL = 8  # structures up to this size get extra random starts (they are cheap)
@@ -111,6 +114,7 @@ class MuLowerBound:
     iterations: int
     restarts: int
     time: float
+    proof: str = "none"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (complex ``delta`` as ``{"real": ..., "imag": ...}``)."""
@@ -122,6 +126,7 @@ class MuLowerBound:
                 "iterations": self.iterations,
                 "restarts": self.restarts,
                 "time": self.time,
+                "proof": self.proof,
             }
         )
 
@@ -264,62 +269,181 @@ def _residual(M: np.ndarray, delta: np.ndarray, norm_m: float) -> tuple[float, f
     return smin / (1.0 + norm_m * float(np.linalg.norm(delta, 2))), smin
 
 
+def _balance_factors(M: np.ndarray, s: BlockStructure, sweeps: int = 40) -> np.ndarray:
+    """Powers of two ``l`` (one per block) for which ``L M L^-1`` is Osborne-balanced.
+
+    ``L`` is ``l_i`` times the identity on block ``i`` (on the output space of ``M``, the
+    columns of ``Delta``) and the same on the input space: it commutes with every
+    ``Delta`` of the structure, so ``det(I - L M L^-1 Delta) = det(I - M Delta)`` and
+    ``mu`` is unchanged. Block-scalar Osborne sweeps minimise the Frobenius norm of the
+    off-diagonal blocks; powers of two make the similarity exact in floating point.
+    """
+    k = len(s)
+    if k == 1:
+        return np.ones(1)
+    A = np.abs(M) ** 2
+    A = np.add.reduceat(A, [c.start for c in s.col_slices()], axis=0)
+    N = np.add.reduceat(A, [r.start for r in s.row_slices()], axis=1)
+    np.fill_diagonal(N, 0.0)
+    Nl = N.tolist()
+    lv = [1.0] * k
+    for _ in range(sweeps):
+        changed = 0.0
+        for i in range(k):
+            li2 = lv[i] * lv[i]
+            row = sum(Nl[i][j] / (lv[j] * lv[j]) for j in range(k)) * li2
+            col = sum(Nl[j][i] * lv[j] * lv[j] for j in range(k)) / li2
+            if row > 0 and col > 0:
+                f = (col / row) ** 0.25
+                lv[i] *= f
+                changed = max(changed, abs(np.log(f)))
+        if changed < 1e-3:
+            break
+    lam = np.log2(np.array(lv))
+    lam -= lam.mean()
+    return np.exp2(np.clip(np.round(lam), -400, 400))
+
+
+def _apply_balance(M: np.ndarray, s: BlockStructure, lam: np.ndarray) -> np.ndarray:
+    """``L M L^-1`` (exact: ``lam`` are powers of two)."""
+    left = np.repeat(lam, [b.cols for b in s])
+    right = np.repeat(lam, [b.rows for b in s])
+    return (left[:, None] * M) / right[None, :]
+
+
+def _norm_up(Q: np.ndarray, s: BlockStructure) -> float:
+    """An upper bound of ``sigma_max(Q)`` for ``Q`` in the structure (block by block)."""
+    out = 0.0
+    for b, rs, cs in zip(s.blocks, s.row_slices(), s.col_slices()):
+        blk = Q[rs, cs]
+        if b.is_scalar:  # |q| is faithful (one ulp)
+            v = float(np.abs(blk[0, 0])) * (1.0 + 4 * _U)
+        else:  # Frobenius >= spectral norm; the sum of squares and sqrt round at most size + 4 times
+            v = float(np.sqrt(np.sum(np.abs(blk) ** 2))) * (1.0 + (4 * blk.size + 16) * _U)
+        out = max(out, math.nextafter(v, math.inf))
+    return out
+
+
 class _Search:
-    """State of one lower-bound search on ``Mn = M / ||M||``."""
+    """State of one lower-bound search on the balanced ``Mb = L M L^-1`` (``Mn = Mb / ||Mb||``)."""
 
     def __init__(self, M: np.ndarray, structure: BlockStructure, tol: float) -> None:
         self.M = M
-        self.norm_m = float(np.linalg.norm(M, 2))
-        self.Mn = M / self.norm_m
+        self.Mb = _apply_balance(M, structure, _balance_factors(M, structure))
+        self.norm_m = min(float(np.linalg.norm(self.Mb, 2)), float(np.linalg.norm(M, 2)))
+        self.Mn = self.Mb / self.norm_m
         self.lay = _Layout(structure)
         self.m_is_real = not np.any(M.imag)
         self.structure = structure
         self.tol = tol
-        self.best: tuple[float, np.ndarray, float] | None = None  # (value, delta, residual)
+        # best candidates: (value, delta) with a proof "enclosed" / "floating-point"
+        self.found: dict[str, tuple[float, np.ndarray]] = {}
         self.iterations = 0
+
+    @property
+    def best_value(self) -> float:
+        return max((v for v, _ in self.found.values()), default=0.0)
+
+    def result(self) -> tuple[float, np.ndarray, str] | None:
+        """The reported candidate: the enclosed one unless a floating-point one is clearly larger."""
+        enc, fp = self.found.get("enclosed"), self.found.get("floating-point")
+        if enc is not None and (fp is None or enc[0] >= fp[0] * (1 - 1e-8)):
+            return enc[0], enc[1], "enclosed"
+        if fp is not None:
+            return fp[0], fp[1], "floating-point"
+        return None
+
+    def _record(self, proof: str, value: float, delta: np.ndarray) -> None:
+        if value > 0 and (proof not in self.found or value > self.found[proof][0]):
+            self.found[proof] = (value, delta)
 
     # ------------------------------------------------------------ verification
     def certify(self, Q: np.ndarray) -> float:
         """Try the eigenvalues of ``Mn Q`` as certificates; return the best value found (>= 0)."""
-        lam = np.linalg.eigvals(self.Mn @ Q)
-        cands: list[tuple[float, complex]] = []
-        for lv in lam:
-            if abs(lv) <= 1e-14:
+        if not np.all(np.isfinite(Q)):
+            return self.best_value
+        lam, yl, xr = scipy.linalg.eig(self.Mn @ Q, left=True, right=True)
+        cands: list[tuple[float, int]] = []
+        for i, lv in enumerate(lam):
+            if not np.isfinite(lv) or abs(lv) <= 1e-14:
                 continue
             if not self.lay.has_real:
-                cands.append((abs(lv), lv / abs(lv)))  # rotate every block by conj phase
+                cands.append((abs(lv), i))
             elif lv.real > 0 and abs(lv.imag) <= 1e-8 * abs(lv):
-                cands.append((lv.real, 1.0 + 0j))
+                cands.append((lv.real, i))
         cands.sort(key=lambda c: -c[0])
         n_q = max(float(np.linalg.norm(Q, 2)), _TINY)
-        for lam_r, phase in cands:
-            if self.best is not None and lam_r * self.norm_m / n_q <= self.best[0]:
+        for lam_r, i in cands:
+            if lam_r * self.norm_m / n_q <= self.best_value * (1 - 1e-12):
                 break
-            if self.accept(Q / (phase * lam_r * self.norm_m)):
-                break
-        return 0.0 if self.best is None else self.best[0]
+            self.try_eigenvalue(Q, lam, i, xr[:, i], yl[:, i])
+        return self.best_value
 
-    def accept(self, delta: np.ndarray) -> bool:
-        if not np.all(np.isfinite(delta)) or not self.structure.is_member(delta, tol=1e-12):
-            return False
-        # real blocks exactly real, repeated scalars exactly repeated
-        vals = self.structure.split(delta)
-        vals = [v.real if b.kind == "real" else v for b, v in zip(self.structure.blocks, vals)]
-        delta = self.structure.assemble(vals)
+    def try_eigenvalue(self, Q: np.ndarray, lam: np.ndarray, i: int, x: np.ndarray, y: np.ndarray) -> None:
+        """Certify ``Delta = Q / lambda`` for the eigenvalue ``lam[i]`` of ``Mn Q``.
+
+        First a rigorous enclosure of an eigenvalue of the exact ``Mb Q`` (``"enclosed"``);
+        otherwise a floating-point check (``"floating-point"``): the eigenvalue must be
+        well conditioned (or, without real blocks, replaced by the mean of its cluster,
+        which is well conditioned and below the modulus of some eigenvalue of the
+        cluster), and with real blocks its imaginary part must be at the rounding level,
+        since only a real ``lambda`` gives a real ``Delta``.
+        """
+        s, lay = self.structure, self.lay
+        lv = complex(lam[i])
+        nq = _norm_up(Q, s)
+        real_case = lay.has_real and self.m_is_real and not np.any(Q.imag)
+        if not lay.has_real or real_case:
+            lb = lv * self.norm_m if not real_case else lv.real * self.norm_m
+            xv = x if not real_case else np.real(x * np.conj(x[np.argmax(np.abs(x))]))
+            rho = eigenvalue_enclosure(self.Mb, Q, lb, xv, real=real_case)
+            if math.isfinite(rho):
+                low = math.nextafter(abs(lb) * (1 - 2 * _U) - rho, -math.inf)
+                value = math.nextafter(low / nq, -math.inf)
+                if value > 0:
+                    self._record("enclosed", min(value, self.norm_m), Q / lb)
+                return
+        # floating-point check: LAPACK's eigenvalue is exact for Mn Q + E, ||E|| <~ 8 m u ||Mn Q||,
+        # so to first order it is within kappa ||E|| of an eigenvalue of Mn Q
+        m = len(lam)
+        yx = abs(np.vdot(y, x))
+        kappa = float(np.linalg.norm(x) * np.linalg.norm(y) / yx) if yx > 0 else math.inf
+        forward = kappa * (8 * m + 8) * _U * float(np.linalg.norm(Q, 2))
+        cluster = False
+        if not forward <= 1e-4 * abs(lv):
+            if lay.has_real:
+                return
+            # a (nearly) defective eigenvalue: its computed value is off by up to (u ||A||)^(1/k);
+            # the mean of its cluster is well conditioned, and some eigenvalue of the cluster has
+            # at least its modulus (a complex scaling of Q reaches it)
+            near = np.abs(lam - lv) <= 1e-2 * abs(lv)
+            if int(near.sum()) < 2:
+                return
+            lv = complex(np.mean(lam[near]))
+            forward = 0.0
+            cluster = True
+        if lay.has_real:
+            if abs(lv.imag) > max(forward, 64 * m * _U * abs(lv)):
+                return  # a real Delta would leave I - M Delta nonsingular by more than rounding
+            lv = complex(lv.real)
+        delta = Q / (lv * self.norm_m)
+        if not np.all(np.isfinite(delta)) or not s.is_member(delta, tol=1e-12):
+            return
+        vals = [v.real if b.kind == "real" else v for b, v in zip(s.blocks, s.split(delta))]
+        delta = s.assemble(vals)
         smax = float(np.linalg.norm(delta, 2))
         if smax <= 0:
-            return False
+            return
         value = 1.0 / smax
         if value > self.norm_m:  # rounding: mu <= sigma_max(M) always
             delta = delta * (value / self.norm_m)
-            value = 1.0 / float(np.linalg.norm(delta, 2))
-            value = min(value, self.norm_m)
-        res, res_abs = _residual(self.M, delta, self.norm_m)
-        if res > RESIDUAL_TOL or res_abs > ABS_RESIDUAL_TOL:
-            return False
-        if self.best is None or value > self.best[0]:
-            self.best = (value, delta, res)
-        return True
+            value = min(1.0 / float(np.linalg.norm(delta, 2)), self.norm_m)
+        if not cluster:
+            res, res_abs = _residual(self.Mb, delta, float(np.linalg.norm(self.Mb, 2)))
+            if res > RESIDUAL_TOL or res_abs > ABS_RESIDUAL_TOL:
+                return
+        value *= 1.0 - forward / abs(lv)  # the first-order forward error of the eigenvalue
+        self._record("floating-point", value, delta)
 
     # ------------------------------------------------------------ power iteration
     def power(self, rng: np.random.Generator, max_iter: int) -> tuple[list[Any], float]:
@@ -677,7 +801,9 @@ def mu_lower_bound(
             run.certify()
 
     elapsed = time.perf_counter() - t0
-    if search.best is None:
+    got = search.result()
+    if got is None:
         return MuLowerBound(0.0, None, 0.0, search.iterations, restarts, elapsed)
-    value, delta, res = search.best
-    return MuLowerBound(float(value), delta, float(res), search.iterations, restarts, elapsed)
+    value, delta, proof = got
+    res, _ = _residual(A, delta, float(np.linalg.norm(A, 2)))
+    return MuLowerBound(float(value), delta, float(res), search.iterations, restarts, elapsed, proof)
