@@ -252,3 +252,106 @@ def test_bad_input(M: np.ndarray, blocks: object) -> None:
 def test_bad_options(kwargs: dict[str, object]) -> None:
     with pytest.raises(StructureError):
         mu_lower_bound(np.eye(2), "c1 c1", **kwargs)
+
+
+# ------------------------------------------------------------------ honesty of the claim (issue 15)
+def _mp_eigs(A: np.ndarray, dps: int = 60) -> list:
+    import mpmath
+
+    with mpmath.workdps(dps):
+        return list(mpmath.eig(mpmath.matrix(A.tolist()), left=False, right=False))
+
+
+def _mp_product(M: np.ndarray, D: np.ndarray, dps: int = 60):
+    import mpmath
+
+    with mpmath.workdps(dps):
+        return mpmath.matrix(M.tolist()) * mpmath.matrix(D.tolist())
+
+
+def test_real_block_needs_a_real_eigenvalue() -> None:
+    # 1 - (1 + 1e-12 j) delta = 0 has no real solution: mu = 0 (the old backward-error test said 1.0)
+    lb = mu_lower_bound(np.array([[1 + 1e-12j]]), "r1")
+    assert (lb.value, lb.delta, lb.proof) == (0.0, None, "none")
+    lb = mu_lower_bound(np.array([[1.0 + 0j]]), "r1")  # real: mu = 1, proved by an enclosure
+    assert lb.proof == "enclosed" and 1 - 1e-14 < lb.value <= 1.0
+    lb = mu_lower_bound(np.array([[1 + 1e-12j]]), "c1")  # complex: mu = |m|
+    assert lb.proof == "enclosed" and abs(1 + 1e-12j) * (1 - 1e-14) < lb.value <= abs(1 + 1e-12j)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_near_defective_repeated_complex_block_not_above_spectral_radius(seed: int) -> None:
+    # one repeated complex scalar: mu = rho(M). M = S J S^-1 with a Jordan block J (sizes 3-5),
+    # defective up to rounding: LAPACK's eigenvalues are off by up to (u cond)^(1/k) (about 1e-3),
+    # which the search used to maximise; rho of the floats here is computed in 80 digits
+    import mpmath
+
+    rng = np.random.default_rng(900 + seed)
+    n = 3 + seed % 3
+    J = np.diag(np.full(n, 1.0 + 0.5j)) + np.diag(np.ones(n - 1), 1)
+    if seed % 2:
+        J = J + 1e-9 * rng.standard_normal((n, n))  # near-defective instead of defective
+    S = _cmat(rng, (n, n))
+    M = S @ J @ np.linalg.inv(S)
+    with mpmath.workdps(80):
+        rho = max(abs(e) for e in _mp_eigs(M, 80))
+    lb = mu_lower_bound(M, f"c{n}")
+    assert lb.value > 0
+    assert lb.value <= rho * (1 + 1e-12), "lower bound above the spectral radius"
+    assert lb.value >= rho * (1 - 2e-3)  # the cost of honesty: the cluster mean, or a forward-error margin
+
+
+@pytest.mark.parametrize(("blocks", "ratio"), [(AB13MD_BLOCKS, 1e9), ("c1 c1 c1", 1e9), ("r1 c1 f2", 1e-9),
+                                                ("f2 c1 c2", 1e9), ("r2 r1", 1e9)])
+def test_invariant_under_block_diagonal_similarity(blocks: str, ratio: float) -> None:
+    # L M L^-1 with L = ratio^i on block i (1e9 between neighbouring blocks, entries spanning up to
+    # 1e36): mu is unchanged, and so is the bound once the search balances first (without
+    # balancing it dropped to 0 on all but the last of these cases)
+    s = BlockStructure.parse(blocks)
+    rng = np.random.default_rng(600)
+    M = AB13MD_Z if blocks == AB13MD_BLOCKS else _cmat(rng, s.matrix_shape)
+    if blocks == "r2 r1":
+        M = M.real.copy()
+    lam = ratio ** (np.arange(len(s)) - (len(s) - 1) / 2)
+    left = np.repeat(lam, [b.cols for b in s])
+    right = np.repeat(lam, [b.rows for b in s])
+    Ms = (left[:, None] * M) / right[None, :]
+    lb, lbs = mu_lower_bound(M, s), mu_lower_bound(Ms, s)
+    assert lb.value > 0
+    assert lbs.value == pytest.approx(lb.value, rel=1e-8)
+    assert lbs.proof == lb.proof
+    assert s.is_member(lbs.delta)
+    # the same Delta* is destabilising for both (det(I - D M D^-1 Delta) = det(I - M Delta))
+    smin = np.linalg.svd(np.eye(M.shape[0]) - M @ lbs.delta, compute_uv=False)[-1]
+    assert smin <= 1e-9
+
+
+@pytest.mark.parametrize("blocks", ["c1 c1 c1", "f2 c1 c2", "c1 f2x1 c1", "r1 r2 r1", "r3"])
+def test_enclosed_claims_hold_in_high_precision(blocks: str) -> None:
+    # "enclosed": an exact eigenvalue mu of M Delta* with |mu| >= value * ||Delta*|| (so that
+    # Delta*/mu is destabilising with norm <= 1 / value); real when the structure has real blocks
+    import mpmath
+
+    s = BlockStructure.parse(blocks)
+    rng = np.random.default_rng(700)
+    M = _cmat(rng, s.matrix_shape)
+    if s.has_real:
+        M = M.real.copy()
+    lb = mu_lower_bound(M, s)
+    assert lb.proof == "enclosed"
+    with mpmath.workdps(60):
+        A = _mp_product(M, lb.delta)
+        eigs = mpmath.eig(A, left=False, right=False)
+        nd = max(mpmath.svd_c(mpmath.matrix(lb.delta.tolist()), compute_uv=False))
+        need = mpmath.mpf(lb.value) * nd
+        near = [e for e in eigs if abs(e - 1) < mpmath.mpf("1e-10")]
+        assert near and abs(near[0]) >= need
+        if s.has_real:
+            assert abs(mpmath.im(near[0])) < mpmath.mpf("1e-40")
+
+
+def test_proof_labels() -> None:
+    lb = mu_lower_bound(AB13MD_Z, AB13MD_BLOCKS)  # complex M with real blocks: no enclosure
+    assert lb.proof == "floating-point"
+    assert lb.to_dict()["proof"] == "floating-point"
+    assert mu_lower_bound(np.zeros((2, 2)), "c1 c1").proof == "none"

@@ -4,9 +4,10 @@
 (0 if no structured ``Delta`` makes ``I - M Delta`` singular). Any structured
 ``Delta`` with ``det(I - M Delta) = 0`` therefore proves ``mu(M) >= 1 / sigma_max(Delta)``.
 :func:`mu_lower_bound` searches for such a ``Delta`` and returns it together with
-the bound; the bound is only as good as the search (mu is NP-hard), but it is
-never above the true mu, because it is checked in floating point before it is
-returned.
+the bound; the bound is only as good as the search (mu is NP-hard). Before it is
+returned it is either proved, rounding errors included (``proof = "enclosed"``), or
+checked in floating point with its first-order error taken off
+(``proof = "floating-point"``); see *Verification* below.
 
 Method
 ------
@@ -33,12 +34,39 @@ circle, full blocks of rank one ``u v^H`` with unit vectors.
    the optimum the critical eigenvalue need not be the leading one, the search also
    starts from random extreme points following their first few eigenvalues; short
    runs screen the starts and the best ones are run to convergence.
-3. *Verification.* A candidate counts only if ``Delta* = Q / lambda`` is a member
-   of the structure, ``sigma_min(I - M Delta*) / (1 + ||M|| ||Delta*||) <= 1e-10``
-   and ``sigma_min(I - M Delta*) <= 1e-8`` (the second test rejects a huge
-   ``Delta*`` with ``M Delta*`` nearly singular, which the relative test alone
-   would pass); the reported value is ``1 / sigma_max(Delta*)`` (never above
-   ``sigma_max(M)``).
+3. *Balancing.* The search runs on ``Mb = L M L^-1`` with ``L`` block-scalar powers of
+   two from Osborne sweeps: ``L`` commutes with every ``Delta`` of the structure, so
+   ``det(I - Mb Delta) = det(I - M Delta)`` for every ``Delta`` (the similarity is exact
+   in floating point) and badly scaled ``M`` lose nothing.
+4. *Verification.* A candidate ``Q`` with eigenvalue ``lambda`` of ``Mb Q`` gives
+   ``Delta* = Q / lambda`` (a member of the structure; real blocks stay real because
+   ``lambda`` must then be real). Every result says how it is backed (``proof``):
+
+   ``"enclosed"``
+       proved: an a-priori-bounded Newton-Kantorovich argument
+       (:func:`robustgain.mu.verified.eigenvalue_enclosure`) shows that the exact
+       ``Mb Q`` has an eigenvalue ``lambda`` with ``|lambda - lambda~| <= rho`` (a real one,
+       in real arithmetic, when ``M`` and ``Q`` are real), so ``Q / lambda`` is a
+       structured ``Delta`` with ``det(I - M Delta) = 0`` and
+       ``||Delta|| <= ||Q|| / (|lambda~| - rho) = 1 / value``. Used for structures without
+       real blocks and for real ``M`` with real-valued ``Q``.
+   ``"floating-point"``
+       ``I - Mb Delta*`` is singular to working precision
+       (``sigma_min / (1 + ||Mb|| ||Delta*||) <= 1e-10`` and ``sigma_min <= 1e-8``) and the
+       value is reduced by the first-order forward error ``kappa ||E||`` of the eigenvalue
+       (``kappa`` its condition number, ``||E|| <~ 8 m u ||Mb Q||`` LAPACK's backward error),
+       which must be below ``1e-4 |lambda|``. With real blocks the eigenvalue must be real
+       to within that error and ``64 m u |lambda|``: a backward error that only a complex
+       perturbation could absorb (``M = [[1 + 1e-12 j]]``, ``"r1"``, where ``mu = 0``) is
+       refused. Without real blocks, an ill-conditioned (nearly defective) eigenvalue is
+       replaced by the mean of its cluster (eigenvalues within ``1e-2 |lambda|``), which is
+       well conditioned and not above the modulus of some eigenvalue of the cluster (a
+       complex scaling of ``Q`` reaches it); the residual test is then skipped.
+   ``"none"``
+       nothing was found (``value = 0``).
+
+   The reported value is never above ``sigma_max(M)``. The enclosed candidate is reported
+   unless a floating-point one is larger by more than ``1e-8`` (relative).
 
 Real-only structures are discontinuous problems: for a complex ``M`` a real
 eigenvalue of ``M Q`` is not generic and mu may be 0. No complex perturbation of the
@@ -92,12 +120,14 @@ class MuLowerBound:
     Attributes
     ----------
     value : float
-        ``1 / sigma_max(delta)``, a lower bound of ``mu(M)``; 0.0 means that no
+        A lower bound of ``mu(M)``, at most ``1 / sigma_max(delta)``; 0.0 means that no
         destabilising perturbation was found (not that mu is 0, except where
-        mu is known to be 0).
+        mu is known to be 0). How it is backed: ``proof``.
     delta : numpy.ndarray or None
-        ``Delta*`` (``P x Q``, complex) in the structure with ``I - M Delta*``
-        singular to working precision; ``None`` when ``value == 0``.
+        ``Delta*`` (``P x Q``, complex) in the structure (real blocks real) with
+        ``I - M Delta*`` singular to working precision (for ``"enclosed"``: an exact
+        eigenvalue of ``M Delta*`` lies within the proven radius of 1); ``None`` when
+        ``value == 0``.
     residual : float
         ``sigma_min(I - M Delta*) / (1 + ||M|| ||Delta*||)`` (0.0 when ``delta`` is None).
     iterations : int
@@ -106,6 +136,10 @@ class MuLowerBound:
         Number of power-iteration starts used.
     time : float
         Wall-clock time in seconds.
+    proof : {"enclosed", "floating-point", "none"}
+        ``"enclosed"``: proved, rounding errors included; ``"floating-point"``: checked in
+        floating point with its first-order error accounted for; ``"none"``: ``value == 0``
+        (see the module docstring).
     """
 
     value: float
@@ -705,9 +739,10 @@ def mu_lower_bound(
     Returns
     -------
     MuLowerBound
-        ``value = 1 / sigma_max(delta)`` with ``delta`` in the structure,
-        ``sigma_min(I - M delta) / (1 + ||M|| ||delta||) <= 1e-10`` and
-        ``value <= sigma_max(M)``; or ``value = 0.0`` and ``delta = None``.
+        ``value <= 1 / sigma_max(delta)`` with ``delta`` in the structure, ``I - M delta``
+        singular to working precision, ``value <= sigma_max(M)`` and ``proof`` saying how
+        it is backed (``"enclosed"``: proved); or ``value = 0.0``, ``delta = None``,
+        ``proof = "none"``.
 
     Raises
     ------
@@ -735,8 +770,8 @@ def mu_lower_bound(
     >>> round(mu_lower_bound(M, "f2").value, 6), round(float(np.linalg.norm(M, 2)), 6)
     (3.650282, 3.650282)
     >>> lb = mu_lower_bound(M, "c2")
-    >>> round(lb.value, 9)
-    3.0
+    >>> round(lb.value, 9), lb.proof
+    (3.0, 'enclosed')
     >>> bool(np.isclose(np.linalg.det(np.eye(2) - M @ lb.delta), 0, atol=1e-9))
     True
     >>> mu_lower_bound(np.array([[0.0, -1.0], [1.0, 0.0]]), "r2").value  # no real eigenvalue
