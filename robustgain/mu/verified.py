@@ -111,6 +111,17 @@ eigenvalue of ``D_R^(-1/2) (He A) D_R^(-1/2)`` (the generalised eigenvalue ``mu*
 ``beta2 - b'`` (rounded down), which is close to ``mu*``; :func:`proven_lmi_margin`
 returns the larger of the two.
 
+*What it can prove.* The test needs ``lambda_min(S (He A) S)`` above about
+``3 n^2 u`` (``n = P``; ``2e-12`` at ``n = 64``) plus the formation error relative to the
+equilibrated diagonal. Near the boundary that is a relative raise of ``beta^2`` of the
+same order when ``D_R`` is well conditioned (measured: ``9e-13`` on AB13MD and random
+``c1 x 16 .. 32``, ``4e-12`` at ``c1 x 64``); a ``D`` block with condition number
+``kappa`` multiplies it by up to ``kappa``. Diagonal similarities (``D`` and ``M``
+entries over many decades) cost nothing: the equilibration absorbs them.
+
+:func:`eigenvalue_enclosure` applies the same error model to an eigenvalue of a
+product ``M Q`` (used by :mod:`robustgain.mu.lower` to prove its perturbations).
+
 References
 ----------
 .. [1] M. K. H. Fan, A. L. Tits, J. C. Doyle, "Robustness in the presence of mixed
