@@ -326,7 +326,7 @@ class _LMI:
         if EDR is not None:
             FDR = FDR + EDR
         self.FDR = FDR
-        self.aDR = np.abs(DRh)
+        self.aDR = np.abs(DRh) if EDR is None else np.abs(DRh) + EDR  # >= |He D_R| elementwise
 
     def form(self, beta2: float) -> tuple[np.ndarray, float, np.ndarray] | None:
         """``(H = fl(S C S), e, s)``, ``||S (He A) S - H||_2 <= e``; None if ``C`` has a diagonal <= 0."""
