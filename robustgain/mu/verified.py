@@ -479,10 +479,11 @@ def prove_upper_bound(M: object, D_L: object, D_R: object, G: object,
                       beta2_start: float) -> tuple[float, float]:
     """The smallest ``beta2 >= beta2_start`` (on a fine schedule) the rigorous proof accepts.
 
-    Tries ``beta2_start``; if the proof fails it estimates (in floating point, not
-    proved) how far the LMI is from positive definite and raises ``beta2`` by that
-    amount plus ``2^-40`` relative, then by 4 times more relative slack at each further
-    failure, until :func:`proven_lmi_margin`'s proof succeeds. ``mu(M) <= sqrt(beta2)``
+    Tries ``beta2_start`` (unless a floating-point estimate of the smallest generalised
+    eigenvalue of ``(A, D_R)`` is <= 0 there, when no proof can succeed); otherwise it
+    raises ``beta2`` by the estimated deficit plus ``2^-40`` relative, then by 4 times
+    more relative slack at each further failure, until the proof of
+    :func:`proven_lmi_margin` succeeds. ``mu(M) <= sqrt(beta2)``
     then holds for the exact inputs (take ``math.nextafter(math.sqrt(beta2), math.inf)``
     as the floating-point bound: ``sqrt`` rounds to nearest).
 
@@ -521,11 +522,12 @@ def prove_upper_bound(M: object, D_L: object, D_R: object, G: object,
     if not lmi.d_ok:
         return _INF, math.nan
     est = lmi.estimate(b)
+    if not est <= 0:  # (a positive or failed estimate): beta2_start itself may be provable
+        ell, s = lmi.attempt(b, hint=est if math.isfinite(est) else 0.0)
+        if ell > 0:
+            return b, lmi.to_margin(ell, s)
     if not math.isfinite(est):
         est = 0.0
-    ell, s = lmi.attempt(b, hint=est)
-    if ell > 0:
-        return b, lmi.to_margin(ell, s)
     deficit = max(-est, 0.0)
     scale = max(abs(b), deficit, 2.0**-900)
     extra = 2.0**-40 * scale
