@@ -123,12 +123,16 @@ def test_ab13md_certificate_recomputed_from_D_G_value():
     lam = np.linalg.eigvalsh(0.5 * (L + L.conj().T))
     assert lam.max() < 0
     assert np.linalg.eigvalsh(D).min() > 0
-    # D is well conditioned here, so the raw eigenvalue is far above rounding error:
-    assert abs(lam.max()) > 1e3 * np.finfo(float).eps * np.abs(lam).max() * np.linalg.cond(D)
+    # the float eigenvalue sits within rounding of 0 (the bound is proved at the boundary, issue 15):
+    # the proof itself, redone here from the returned floats, accounts for every rounding error
+    from robustgain.mu.verified import proven_lmi_margin
+
+    assert proven_lmi_margin(M, ub.scalings.D_left(), D, G, beta**2) > 0
     assert_certified(M, ub, AB13MD_BLOCKS)
-    # the certificate the module reports is the normalised one: same sign
-    assert ub.certificate == pytest.approx(independent_certificate(M, ub, BlockStructure.parse(AB13MD_BLOCKS)),
-                                           rel=1e-3)
+    # the certificate the module reports is minus a proven margin of the normalised LMI: negative, and
+    # never below its floating-point largest eigenvalue (a rigorous bound is on the safe side of it)
+    independent = independent_certificate(M, ub, BlockStructure.parse(AB13MD_BLOCKS))
+    assert independent - 1e-12 <= ub.certificate < 0
 
 
 def test_ab13md_blk_form_and_lower_bound():

@@ -1,17 +1,24 @@
 """Certified upper bound of the structured singular value (mixed real/complex mu).
 
-Fan--Tits--Doyle D,G scalings in LMI form (DESIGN.md section 1):
+Fan--Tits--Doyle D,G scalings in LMI form (Fan, Tits and Doyle, "Robustness in the presence of
+mixed parametric uncertainty and unmodeled dynamics", IEEE Trans. Automatic Control 36(1), 1991):
 ``mu(M) <= beta`` if there are ``D > 0`` commuting with ``Delta`` and Hermitian ``G``
 (nonzero only on real blocks) with
 
-    M^H D_L M + j (G M - M^H G) - beta^2 D_R  <=  0.
+    M^H D_L M + j (G M - M^H G) - beta^2 D_R  <  0.
 
-For fixed scalings the smallest such ``beta^2`` is a generalized eigenvalue, which
-is computed in numpy; the scalings are improved by a Dinkelbach-type iteration of
-convex solves (CVXPY + Clarabel), each of which starts in the coordinates of the
-previous scaling (re-balanced, so that badly scaled matrices stay well conditioned).
-The bound reported is always the one the returned scalings prove in floating
-point; a solver status is never taken on trust.
+For fixed scalings the smallest such ``beta^2`` is a generalized eigenvalue. The scalings
+are improved by a Dinkelbach-type iteration of convex LMI steps, each solved in the
+coordinates of the previous scaling (so that badly scaled matrices stay well conditioned)
+within a trust region (every D block ``>= DFLOOR I`` there, G at most ``GFACTOR`` times its
+current size). The steps are solved by the built-in dense barrier method (numpy); CVXPY +
+Clarabel solves the same step on request (``solver=``), as a fallback when the barrier
+method makes no progress, and as a polish without trust region when the iteration stalls
+on a structure with real blocks.
+
+The value reported is proved once per bound, rounding errors included
+(:func:`certify_scalings`, :mod:`robustgain.mu.verified`); a solver status is never taken
+on trust.
 """
 
 from __future__ import annotations
@@ -27,6 +34,7 @@ import numpy as np
 from robustgain.errors import InputError
 from robustgain.files import complex_to_json
 from robustgain.mu._newton import damped_newton_step
+from robustgain.mu.verified import prove_upper_bound
 from robustgain.threads import with_single_blas_thread
 from robustgain.uncertainty import BlockStructure
 
@@ -151,12 +159,12 @@ def _normalised_lmi(Mt: np.ndarray, Gt: np.ndarray) -> np.ndarray:
     return 0.5 * (X + X.conj().T)
 
 
-def certify_scalings(M: np.ndarray, scalings: Scalings) -> tuple[float, float]:
-    """The bound proved by ``scalings`` and its certificate, recomputed in numpy.
+def _estimate(M: np.ndarray, scalings: Scalings) -> tuple[float, float]:
+    """Fast floating-point value of the bound that ``scalings`` give (used inside the iteration).
 
-    Returns ``(value, certificate)`` where ``certificate`` is the largest eigenvalue of
-    the normalised LMI ``D_R^(-1/2) [M^H D_L M + j(GM - M^H G) - value^2 D_R] D_R^(-1/2)``:
-    negative means proved. Returns ``(inf, nan)`` when ``D`` is not positive definite.
+    ``(value, certificate)``: ``certificate`` is the largest eigenvalue of the normalised LMI
+    at ``value`` (negative), computed in floating point; ``(inf, nan)`` when ``D`` is not
+    positive definite. Only :func:`certify_scalings` turns a value into a proof.
     """
     try:
         Mt, Gt = scalings.normalised(M)
@@ -173,6 +181,36 @@ def certify_scalings(M: np.ndarray, scalings: Scalings) -> tuple[float, float]:
     return float(np.sqrt(value2)), cert
 
 
+def certify_scalings(M: np.ndarray, scalings: Scalings) -> tuple[float, float]:
+    """The bound that ``scalings`` prove, rounding errors included, and its certificate.
+
+    A floating-point estimate of the smallest ``beta^2`` is handed to
+    :func:`robustgain.mu.verified.prove_upper_bound`, which proves
+    ``beta^2 D_R - M^H D_L M - j(G M - M^H G^H) > 0`` and ``D > 0`` for the exact numbers the
+    floats denote (a priori error bounds and a shifted Cholesky test), raising ``beta^2``
+    until the proof holds. Returns ``(value, certificate)``: ``value`` is proved (``sqrt``
+    rounded up); ``certificate = -margin`` with ``margin > 0`` a proven lower bound of the
+    smallest eigenvalue of ``D_R^(-1/2) (value^2 D_R - ...) D_R^(-1/2)``: negative means
+    proved. ``(inf, nan)`` when nothing can be proved (``D`` not provably positive definite).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from robustgain.uncertainty import BlockStructure
+    >>> M = np.array([[1.0, 2.0], [0.5, 1.0]])
+    >>> value, cert = certify_scalings(M, Scalings.identity(BlockStructure.parse("f2")))
+    >>> round(value, 9), bool(cert < 0)       # sigma_max(M) = 2.5, proved
+    (2.5, True)
+    """
+    est, _ = _estimate(M, scalings)
+    if not math.isfinite(est):
+        return float("inf"), float("nan")
+    beta2, margin = prove_upper_bound(M, scalings.D_left(), scalings.D_right(), scalings.G_matrix(), est * est)
+    if not math.isfinite(beta2):
+        return float("inf"), float("nan")
+    return math.nextafter(math.sqrt(beta2), math.inf), -float(margin)
+
+
 # ----------------------------------------------------------------------------- result
 @dataclass(frozen=True)
 class MuUpperBound:
@@ -181,11 +219,14 @@ class MuUpperBound:
     Attributes
     ----------
     value : float
-        The bound, proved by ``scalings`` in floating point (``certificate < 0``).
+        The bound, proved by ``scalings`` with every rounding error accounted for
+        (:func:`certify_scalings`, ``certificate < 0``).
     scalings : Scalings
         The D, G scalings that prove it.
     certificate : float
-        Largest eigenvalue of the normalised LMI at ``value`` (negative: proved).
+        Minus the proven margin: a rigorous upper bound of the largest eigenvalue of the
+        normalised LMI at ``value`` (negative: proved). For ``|M|`` beyond ``2^300`` or below
+        ``2^-300`` it is that of ``M / 2^k`` (exactly scaled).
     status : str
         ``"verified"`` (LMI scalings), ``"trivial"`` (no scaling verified; ``value`` is
         ``sigma_max(M)``), ``"exact"`` (structure where the D bound is exact and closed form).
@@ -196,7 +237,7 @@ class MuUpperBound:
     wall_time : float
         Total time of the call, s.
     history : tuple of float
-        Verified bound after each solve.
+        Floating-point value of the bound after each solve; the last entry is the proved ``value``.
     """
 
     value: float
@@ -692,7 +733,7 @@ def _polish(M: np.ndarray, run: _Run, balanced: Scalings, rtol: float, max_solve
             cand = _compose(balanced, inner)
         except np.linalg.LinAlgError:
             break
-        value, cert = certify_scalings(M, cand)
+        value, cert = _estimate(M, cand)
         if not value < best_value:
             break
         improvement = (best_value - value) / best_value
@@ -786,7 +827,7 @@ def _iterate(M: np.ndarray, lmi: _ScalingLMI | _NativeLMI, start: Scalings, rtol
              solver: str = "native") -> _Run:
     """Dinkelbach-type iteration of LMI solves from ``start``."""
     best = start
-    best_value, best_cert = certify_scalings(M, best)
+    best_value, best_cert = _estimate(M, best)
     history = [best_value]
     solves, solve_time, stalls = 0, 0.0, 0
     converged, small = False, 0
@@ -816,7 +857,7 @@ def _iterate(M: np.ndarray, lmi: _ScalingLMI | _NativeLMI, start: Scalings, rtol
                 c_try = _compose(best, step)
             except np.linalg.LinAlgError:
                 continue
-            v_try, cert_try = certify_scalings(M, c_try)
+            v_try, cert_try = _estimate(M, c_try)
             if v_try < value:
                 value, cand, cert = v_try, c_try, cert_try
             if value < best_value and theta <= 1.0:
@@ -929,10 +970,14 @@ def mu_upper_bound(
     if name == "native" and not top.converged and s.has_real:
         i = runs.index(top)
         runs[i] = top = _polish(M, top, balanced, rtol, 4)
-    best, best_value, best_cert = top.scalings, top.value, top.certificate
+    best = top.scalings
     history = [v for r in runs for v in r.history]
     solves = sum(r.solves for r in runs)
     solve_time = sum(r.solve_time for r in runs)
+    # the one rigorous check of this bound: the floating-point value of the iteration becomes a proof
+    best_value, best_cert = certify_scalings(M, best) if np.isfinite(top.value) else (math.inf, math.nan)
+    if history and math.isfinite(best_value):
+        history[-1] = best_value  # the last entry is the proved value (the others are estimates)
     if not np.isfinite(best_value) or best_value >= smax:
         value, cert = certify_scalings(M, trivial)  # D = I, G = 0: sigma_max(M), always valid
         return MuUpperBound(value, trivial, cert, "trivial", solves, solve_time,
