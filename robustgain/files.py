@@ -1,7 +1,13 @@
-"""Atomic file output and JSON encoding of complex arrays.
+"""Atomic file output and strict JSON encoding of numbers, complex arrays and non-finite values.
 
 Output files are written to a temporary file in the destination directory and
 renamed into place, so an interrupted run never leaves a half-written file.
+
+Every JSON file robustgain writes is strict JSON (RFC 8259, no bare ``NaN`` or
+``Infinity``): a non-finite float, real or a part of a complex number, is written as
+one of the strings ``"nan"``, ``"inf"``, ``"-inf"`` (which ``float()`` reads back);
+a complex number or array is ``{"real": ..., "imag": ...}`` with the same encoding of
+each part. ``null`` only ever means "absent" (``None``). See docs/spec.md, "JSON output".
 
 Examples
 --------
@@ -11,6 +17,8 @@ Examples
 {'real': [[1.0, 3.0]], 'imag': [[2.0, 0.0]]}
 >>> complex_from_json(enc)
 array([[1.+2.j, 3.+0.j]])
+>>> dumps_json({"x": float("nan"), "z": np.array([complex(1, float("inf"))])})
+'{"x": "nan", "z": {"real": [1.0], "imag": ["inf"]}}'
 """
 
 from __future__ import annotations
@@ -31,26 +39,69 @@ __all__ = [
     "atomic_write_text",
     "complex_from_json",
     "complex_to_json",
+    "dumps_json",
+    "float_from_json",
+    "float_to_json",
     "to_jsonable",
 ]
 
+_NONFINITE = {"nan": math.nan, "inf": math.inf, "-inf": -math.inf}
+
+
+def float_to_json(x: float) -> float | str:
+    """A float as strict JSON: itself if finite, else ``"nan"``, ``"inf"`` or ``"-inf"``.
+
+    >>> [float_to_json(v) for v in (1.5, float("nan"), float("inf"), -float("inf"))]
+    [1.5, 'nan', 'inf', '-inf']
+    """
+    v = float(x)
+    if math.isfinite(v):
+        return v
+    return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
+
+
+def float_from_json(x: Any) -> float:
+    """Decode :func:`float_to_json` (also ``None``, read as NaN, as older files wrote it).
+
+    >>> float_from_json("-inf"), float_from_json(2)
+    (-inf, 2.0)
+    """
+    if x is None:
+        return math.nan
+    if isinstance(x, str):
+        if x not in _NONFINITE:
+            raise ValueError(f"expected a number or one of 'nan', 'inf', '-inf', got {x!r}")
+        return _NONFINITE[x]
+    return float(x)
+
+
+def _floats(a: np.ndarray) -> Any:
+    """A real array as nested lists, non-finite entries encoded by :func:`float_to_json`."""
+    if a.size and not np.all(np.isfinite(a)):
+        return np.vectorize(float_to_json, otypes=[object])(a).tolist()
+    return a.tolist()
+
 
 def complex_to_json(a: Any) -> dict[str, Any]:
-    """Encode a (complex) array as ``{"real": [...], "imag": [...]}``."""
+    """Encode a (complex) array as ``{"real": [...], "imag": [...]}`` (strict JSON, see the module)."""
     arr = np.asarray(a, dtype=complex)
-    return {"real": arr.real.tolist(), "imag": arr.imag.tolist()}
+    return {"real": _floats(arr.real), "imag": _floats(arr.imag)}
 
 
 def complex_from_json(d: dict[str, Any]) -> np.ndarray:
-    """Decode :func:`complex_to_json` output."""
-    return np.asarray(d["real"], dtype=float) + 1j * np.asarray(d["imag"], dtype=float)
+    """Decode :func:`complex_to_json` output (numpy reads ``"nan"``, ``"inf"``, ``"-inf"`` and ``None``)."""
+    re, im = np.broadcast_arrays(np.asarray(d["real"], dtype=float), np.asarray(d["imag"], dtype=float))
+    out = np.empty(re.shape, dtype=complex)  # not re + 1j * im: 1j * inf is nan + inf j
+    out.real, out.imag = re, im
+    return out if out.ndim else out[()]
 
 
 def to_jsonable(obj: Any) -> Any:
     """Recursively turn numpy values, complex numbers and objects with ``to_dict`` into JSON types.
 
-    Non-finite floats become ``None`` (JSON has no NaN/inf) unless they are +/-inf,
-    which become the strings ``"inf"`` / ``"-inf"``.
+    Non-finite floats, real or complex parts, become ``"nan"``, ``"inf"`` or ``"-inf"``
+    (:func:`float_to_json`; JSON has no NaN or infinity), so the result always passes
+    ``json.dumps(..., allow_nan=False)``.
     """
     if hasattr(obj, "to_dict") and callable(obj.to_dict):
         return to_jsonable(obj.to_dict())
@@ -61,20 +112,17 @@ def to_jsonable(obj: Any) -> Any:
     if isinstance(obj, np.ndarray):
         if np.iscomplexobj(obj):
             return complex_to_json(obj)
+        if obj.dtype.kind == "f":
+            return _floats(obj)
         return to_jsonable(obj.tolist())
     if isinstance(obj, complex | np.complexfloating):
-        return {"real": float(obj.real), "imag": float(obj.imag)}
+        return {"real": float_to_json(obj.real), "imag": float_to_json(obj.imag)}
     if isinstance(obj, np.bool_):
         return bool(obj)
     if isinstance(obj, np.integer):
         return int(obj)
     if isinstance(obj, float | np.floating):
-        v = float(obj)
-        if math.isnan(v):
-            return None
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return v
+        return float_to_json(obj)
     if isinstance(obj, Path):
         return str(obj)
     return obj
@@ -133,6 +181,14 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
     return atomic_write(path, write)
 
 
+def dumps_json(obj: Any, **kwargs: Any) -> str:
+    """``obj`` (through :func:`to_jsonable`) as strict JSON text (``allow_nan=False``).
+
+    Keyword arguments go to :func:`json.dumps` (``indent``, ``sort_keys``, ``separators``).
+    """
+    return json.dumps(to_jsonable(obj), allow_nan=False, **kwargs)
+
+
 def atomic_write_json(path: str | Path, obj: Any) -> Path:
-    """Write ``obj`` (through :func:`to_jsonable`) as indented JSON, atomically."""
-    return atomic_write_text(path, json.dumps(to_jsonable(obj), indent=2) + "\n")
+    """Write ``obj`` (through :func:`to_jsonable`) as indented strict JSON, atomically."""
+    return atomic_write_text(path, dumps_json(obj, indent=2) + "\n")

@@ -48,3 +48,42 @@ def test_umask_is_read_without_changing_it(monkeypatch):
 
     monkeypatch.setattr(files.os, "umask", forbidden)
     assert files._umask() == old
+
+
+def test_strict_json_one_encoding_for_real_and_complex(tmp_path):
+    import json
+    import math
+
+    import numpy as np
+
+    from robustgain.files import complex_from_json, dumps_json, float_from_json
+
+    nan, inf = float("nan"), float("inf")
+    obj = {"real": [1.0, nan, inf, -inf], "scalar": np.float64(nan),
+           "array": np.array([[1.0, inf], [nan, -inf]]),
+           "complex": np.array([complex(1, nan), complex(inf, -inf)]), "z": complex(nan, 2.0), "none": None}
+    text = dumps_json(obj)
+    # strict JSON: a parser that refuses NaN/Infinity literals reads it
+    data = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-standard literal {c}"))
+    assert data["real"] == [1.0, "nan", "inf", "-inf"]
+    assert data["scalar"] == "nan"
+    assert data["array"] == [[1.0, "inf"], ["nan", "-inf"]]
+    assert data["complex"] == {"real": [1.0, "inf"], "imag": ["nan", "-inf"]}
+    assert data["z"] == {"real": "nan", "imag": 2.0}
+    assert data["none"] is None  # null means absent, never NaN
+    back = complex_from_json(data["complex"])
+    assert back[0].real == 1.0 and math.isnan(back[0].imag) and back[1] == complex(inf, -inf)
+    assert [float_from_json(v) for v in data["real"][2:]] == [inf, -inf]
+    assert math.isnan(float_from_json(data["real"][1])) and math.isnan(float_from_json(None))
+    with pytest.raises(ValueError, match="'nan', 'inf', '-inf'"):
+        float_from_json("infinity")
+    p = atomic_write_json(tmp_path / "r.json", obj)
+    assert json.loads(p.read_text()) == data
+
+
+def test_dumps_json_refuses_what_to_jsonable_cannot_encode():
+    from robustgain.files import dumps_json
+
+    # to_jsonable leaves unknown objects alone; json then refuses them rather than writing garbage
+    with pytest.raises(TypeError):
+        dumps_json({"x": object()})
