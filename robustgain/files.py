@@ -23,9 +23,11 @@ array([[1.+2.j, 3.+0.j]])
 
 from __future__ import annotations
 
+import importlib.resources
 import json
 import math
 import os
+import shutil
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -40,6 +42,8 @@ __all__ = [
     "complex_from_json",
     "complex_to_json",
     "dumps_json",
+    "example_names",
+    "example_path",
     "float_from_json",
     "float_to_json",
     "to_jsonable",
@@ -192,3 +196,58 @@ def dumps_json(obj: Any, **kwargs: Any) -> str:
 def atomic_write_json(path: str | Path, obj: Any) -> Path:
     """Write ``obj`` (through :func:`to_jsonable`) as indented strict JSON, atomically."""
     return atomic_write_text(path, dumps_json(obj, indent=2) + "\n")
+
+
+# ----------------------------------------------------------------------------- shipped examples
+def _examples_dir() -> Any:
+    return importlib.resources.files("robustgain") / "examples"
+
+
+def example_names() -> list[str]:
+    """File names of the examples shipped in the package (``robustgain/examples``), sorted.
+
+    Examples
+    --------
+    >>> {"two_mass.toml", "ab13md.npy"} <= set(example_names())
+    True
+    """
+    root = _examples_dir()
+    if not root.is_dir():
+        return []
+    return sorted(e.name for e in root.iterdir() if e.is_file() and not e.name.startswith((".", "_")))
+
+
+def example_path(name: str) -> Path:
+    """A file-system path of the shipped example ``name`` (``"two_mass.toml"``; the suffix may be left out).
+
+    Read through :mod:`importlib.resources`, so it works from a checkout and from an
+    installed wheel alike (a zipped install is copied out to a temporary folder once).
+
+    Raises
+    ------
+    robustgain.errors.InputError
+        When no shipped example has that name (the message lists them).
+
+    Examples
+    --------
+    >>> example_path("two_mass").name
+    'two_mass.toml'
+    """
+    from robustgain.errors import InputError
+
+    names = example_names()
+    match = [n for n in names if n == name] or [n for n in names if Path(n).stem == name]
+    if len(match) != 1:
+        raise InputError(f"example {name!r}: no such shipped example; expected one of {', '.join(names)}")
+    res = _examples_dir() / match[0]
+    if isinstance(res, Path):
+        return res
+    # not on the file system (a zipped install): copy it out, once per version
+    from robustgain import __version__
+
+    out = Path(tempfile.gettempdir()) / f"robustgain-{__version__}-examples" / match[0]  # pragma: no cover
+    if not out.is_file():  # pragma: no cover
+        out.parent.mkdir(parents=True, exist_ok=True)
+        with importlib.resources.as_file(res) as src:
+            shutil.copyfile(src, out)
+    return out  # pragma: no cover
