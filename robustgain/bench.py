@@ -26,6 +26,12 @@ alike). Measured, for each case and each installed solver of the LMI step:
   (:func:`robustgain.schedule.run_point_schedule`) when that module is available,
   otherwise two independent mu bounds in a ``ProcessPoolExecutor`` versus serially.
 
+**Clocks.** Every timing is taken twice: wall time (``time.perf_counter``) and CPU time of
+the process (``time.process_time``: user + system of all its threads, so a call that is
+preempted on a loaded machine is not charged for the wait). The peer ratios (ours /
+Slycot) and the speed-ups use **CPU time**; wall times are reported beside them. The
+parallel efficiency is a wall-time ratio by nature (two workers exist to cut the wall).
+
 Benchmarks are not tests: nothing here asserts a time. ``quick`` and ``smoke`` shrink
 the cases (``smoke`` is for the test suite only).
 
@@ -50,6 +56,7 @@ from typing import Any
 
 import numpy as np
 
+from robustgain.files import example_path
 from robustgain.uncertainty import Block, BlockStructure
 
 __all__ = [
@@ -78,7 +85,6 @@ SIZES: dict[str, dict[str, Any]] = {
               "naive_max": 6, "feedpump": False, "mc": (1_000, 20), "schedule": False, "parallel_work": 0.2},
 }
 
-_EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 _AB13MD_BLOCKS = "r1 r1 f2 c1 c1"
 
 
@@ -300,16 +306,23 @@ def _repeats(first: float, repeats: int, budget: float = 0.5) -> int:
     return int(min(max(repeats, budget / max(first, 1e-6)), 25))
 
 
-def _median_time(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
-    t0 = time.perf_counter()
-    fn()  # warm-up (compiles CVXPY problems, fills caches)
-    repeats = _repeats(time.perf_counter() - t0, repeats)
-    times, out = [], None
+def _timed(fn: Callable[[], Any]) -> tuple[float, float, Any]:
+    """``(wall, cpu, fn())``: wall time (perf_counter) and process CPU time (process_time) of one call."""
+    c0, t0 = time.process_time(), time.perf_counter()
+    out = fn()
+    return time.perf_counter() - t0, time.process_time() - c0, out
+
+
+def _median_time(fn: Callable[[], Any], repeats: int) -> tuple[float, float, Any]:
+    """Median wall and CPU time of ``fn`` over ``repeats`` calls after a warm-up call, and the last result."""
+    first, _, _ = _timed(fn)  # warm-up (compiles CVXPY problems, fills caches)
+    repeats = _repeats(first, repeats)
+    walls, cpus, out = [], [], None
     for _ in range(max(1, repeats)):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
+        w, c, out = _timed(fn)
+        walls.append(w)
+        cpus.append(c)
+    return statistics.median(walls), statistics.median(cpus), out
 
 
 # ----------------------------------------------------------------------------- cases
@@ -320,13 +333,13 @@ def _cases(cfg: dict[str, Any], log: Callable[[str], None] | None) -> list[dict[
     from robustgain.errors import InputError
 
     cases: list[dict[str, Any]] = []
-    ab = _EXAMPLES / "ab13md.npy"
+    ab = example_path("ab13md.npy")
     if ab.is_file():
         cases.append({"case": "AB13MD", "M": np.load(ab), "structure": BlockStructure.parse(_AB13MD_BLOCKS),
                       "group": "example"})
-    examples = [("two-mass", _EXAMPLES / "two_mass.toml", 0.9, math.sqrt(1.25))]
+    examples = [("two-mass", example_path("two_mass.toml"), 0.9, math.sqrt(1.25))]
     if cfg["feedpump"]:
-        examples.append(("feed-pump", _EXAMPLES / "feedpump.toml", None, None))
+        examples.append(("feed-pump", example_path("feedpump.toml"), None, None))
     for name, path, eps, gamma in examples:
         if not path.is_file():
             if log:
@@ -382,37 +395,49 @@ def _mu_rows(cases, cfg, solvers, log) -> list[dict[str, Any]]:
                 def call(solver=solver, M=M, s=s):
                     return mu_upper_bound(M, s, solver=solver)
 
-                # wall and solver times: medians over the repeats (each the function's own timing)
+                # wall and solver times: medians over the repeats (each the function's own timing);
+                # CPU time: process_time around each call
                 warm = call()
                 reps = _repeats(warm.wall_time, cfg["repeats"] if solver == "native" else max(1, cfg["repeats"] // 2))
-                res = [call() for _ in range(reps)]
+                timed = [_timed(call) for _ in range(reps)]
+                res = [t[2] for t in timed]
                 mid = sorted(res, key=lambda r: r.wall_time)[len(res) // 2]
                 row.update({"status": mid.status, "wall_time": statistics.median(r.wall_time for r in res),
+                            "cpu_time": statistics.median(t[1] for t in timed),
                             "solve_time": statistics.median(r.solve_time for r in res),
                             "solves": mid.solves, "bound": mid.value, "repeats": reps})
             rows.append(row)
             if log and "wall_time" in row:
-                log(f"  {row['case']:<22} {solver:<9} {row['wall_time'] * 1e3:9.2f} ms  "
+                log(f"  {row['case']:<22} {solver:<9} {row['wall_time'] * 1e3:9.2f} ms wall "
+                    f"{row['cpu_time'] * 1e3:9.2f} ms CPU  "
                     f"{row['solves']:3d} solves  bound {row['bound']:.10g}")
     return rows
 
 
-def _interleaved(M: np.ndarray, s: BlockStructure, repeats: int) -> tuple[float, float, float]:
-    """Slycot and robustgain timed call by call in turn (same load for both): medians and Slycot's bound."""
+def _interleaved(M: np.ndarray, s: BlockStructure, repeats: int) -> dict[str, float]:
+    """Slycot and robustgain timed call by call in turn (same load for both).
+
+    Returns Slycot's bound and the medians of wall and CPU time (process_time) per call of
+    each: ``bound``, ``wall_time``, ``cpu_time`` (Slycot), ``ours_wall``, ``ours_cpu``. CPU
+    time is what a preempted call does not accumulate while it waits, so a short call is
+    not favoured over a long one on a loaded machine.
+    """
     from robustgain.mu import mu_upper_bound
 
-    t0 = time.perf_counter()
-    v = slycot_mu_upper(M, s)
-    first = time.perf_counter() - t0
+    first, _, v = _timed(lambda: slycot_mu_upper(M, s))
     mu_upper_bound(M, s)
     n = _repeats(first, max(5, repeats))
-    ts, to = [], []
+    ws, cs, wo, co = [], [], [], []
     for _ in range(n):
-        t0 = time.perf_counter()
-        slycot_mu_upper(M, s)
-        ts.append(time.perf_counter() - t0)
-        to.append(mu_upper_bound(M, s).wall_time)
-    return statistics.median(ts), v, statistics.median(to)
+        w, c, _ = _timed(lambda: slycot_mu_upper(M, s))
+        ws.append(w)
+        cs.append(c)
+        w, c, _ = _timed(lambda: mu_upper_bound(M, s))
+        wo.append(w)
+        co.append(c)
+    med = statistics.median
+    return {"bound": v, "wall_time": med(ws), "cpu_time": med(cs), "ours_wall": med(wo), "ours_cpu": med(co),
+            "repeats": n}
 
 
 def _peer_rows(cases, mu_rows, cfg, log) -> list[dict[str, Any]]:
@@ -429,30 +454,36 @@ def _peer_rows(cases, mu_rows, cfg, log) -> list[dict[str, Any]]:
         ours = native.get(c["case"])
         if ours is None:
             continue
-        row: dict[str, Any] = {"case": c["case"], "bound": ours["bound"], "wall_time": ours["wall_time"]}
+        row: dict[str, Any] = {"case": c["case"], "bound": ours["bound"], "wall_time": ours["wall_time"],
+                               "cpu_time": ours["cpu_time"]}
         if not have_slycot:
             row["slycot"] = {"status": "not installed"}
         elif not slycot_supports(s):
             row["slycot"] = {"status": "structure not supported"}
         else:
-            t, v, t_ours = _interleaved(M, s, cfg["repeats"])
-            row["slycot"] = {"status": "ok", "wall_time": t, "bound": v, "ours_interleaved": t_ours,
-                             "time_ratio": t_ours / t,
+            it = _interleaved(M, s, cfg["repeats"])
+            v = it["bound"]
+            row["slycot"] = {"status": "ok", "wall_time": it["wall_time"], "cpu_time": it["cpu_time"], "bound": v,
+                             "ours_interleaved": it["ours_wall"], "ours_interleaved_cpu": it["ours_cpu"],
+                             "time_ratio": it["ours_cpu"] / it["cpu_time"] if it["cpu_time"] > 0 else float("nan"),
+                             "wall_ratio": it["ours_wall"] / it["wall_time"],
+                             "time_ratio_clock": "cpu", "repeats": it["repeats"],
                              "bound_rel_diff": (ours["bound"] - v) / v if v else float("nan")}
         if s.delta_shape[0] <= cfg["naive_max"] and (c["case"] == "AB13MD" or c["group"] != "params"):
-            t0 = time.perf_counter()
-            v, n = naive_mu_upper(M, s)
-            t = time.perf_counter() - t0
-            row["naive"] = {"status": "ok", "wall_time": t, "bound": v, "solves": n,
-                            "speedup": t / ours["wall_time"], "bound_rel_diff": (ours["bound"] - v) / v}
+            t, tc, (v, n) = _timed(lambda M=M, s=s: naive_mu_upper(M, s))
+            row["naive"] = {"status": "ok", "wall_time": t, "cpu_time": tc, "bound": v, "solves": n,
+                            "speedup": tc / ours["cpu_time"] if ours["cpu_time"] > 0 else float("nan"),
+                            "speedup_wall": t / ours["wall_time"], "speedup_clock": "cpu",
+                            "bound_rel_diff": (ours["bound"] - v) / v}
         else:
             row["naive"] = {"status": f"skipped (size > {cfg['naive_max']})"}
         rows.append(row)
         if log:
             sl, nv = row["slycot"], row["naive"]
-            log(f"  {c['case']:<22} slycot {sl.get('wall_time', float('nan')) * 1e3:8.2f} ms "
-                f"(ratio {sl.get('time_ratio', float('nan')):.2f}), naive {nv.get('wall_time', float('nan')):.2f} s "
-                f"(speed-up {nv.get('speedup', float('nan')):.0f}x)")
+            nan = float("nan")
+            log(f"  {c['case']:<22} slycot {sl.get('cpu_time', nan) * 1e3:8.2f} ms CPU "
+                f"(CPU ratio {sl.get('time_ratio', nan):.2f}, wall ratio {sl.get('wall_ratio', nan):.2f})"
+                f", naive {nv.get('cpu_time', nan):.2f} s CPU (speed-up {nv.get('speedup', nan):.0f}x)")
     return rows
 
 
@@ -461,26 +492,27 @@ def _synthesis_rows(cfg, log) -> list[dict[str, Any]]:
     from robustgain.aolc.spec import load_spec
 
     rows = []
-    examples = [("two-mass", _EXAMPLES / "two_mass.toml")]
+    examples = [("two-mass", example_path("two_mass.toml"))]
     if cfg["feedpump"]:
-        examples.append(("feed-pump", _EXAMPLES / "feedpump.toml"))
+        examples.append(("feed-pump", example_path("feedpump.toml")))
     for name, path in examples:
         if not path.is_file():
             rows.append({"example": name, "status": f"{path.name} not found"})
             continue
         spec = load_spec(path)
         reps = 1 if cfg is SIZES["smoke"] else 2
-        t0 = time.perf_counter()
-        synthesize(spec.lft, spec.eps, spec.ratio)
-        first = time.perf_counter() - t0  # includes any one-off set-up in this process
-        t, res = _median_time(lambda spec=spec: synthesize(spec.lft, spec.eps, spec.ratio), reps)
-        rows.append({"example": name, "status": "ok", "wall_time": t, "first_call": first,
+        first, first_cpu, _ = _timed(lambda spec=spec: synthesize(spec.lft, spec.eps, spec.ratio))
+        # (first: includes any one-off set-up in this process)
+        t, tc, res = _median_time(lambda spec=spec: synthesize(spec.lft, spec.eps, spec.ratio), reps)
+        rows.append({"example": name, "status": "ok", "wall_time": t, "cpu_time": tc, "first_call": first,
+                     "first_call_cpu": first_cpu,
                      "spec_met": bool(res.spec_met),
                      "eps": spec.eps, "ratio": spec.ratio, "timings": dict(res.timings),
                      "certified_rate": res.certificate.convergence_rate,
                      "certified_ratio": res.certificate.performance_ratio})
         if log:
-            log(f"  synthesis {name:<10} {t:7.3f} s (D-K {res.timings['synthesis']:.3f} s, analyses "
+            log(f"  synthesis {name:<10} {t:7.3f} s wall, {tc:7.3f} s CPU "
+                f"(D-K {res.timings['synthesis']:.3f} s, analyses "
                 f"{res.timings['analysis']:.3f} s), spec met: {res.spec_met}")
     return rows
 
@@ -490,18 +522,19 @@ def _monte_carlo(cfg, log) -> dict[str, Any]:
     from robustgain.aolc.spec import load_spec
 
     samples, cycles = cfg["mc"]
-    spec = load_spec(_EXAMPLES / "two_mass.toml")
+    spec = load_spec(example_path("two_mass.toml"))
     g = spec.lft
     rng = np.random.default_rng(0)
     deltas, T = g.sample(rng, samples)
     X0 = spec.uncontrolled_vibration(deltas)
     X0 = np.ones(g.shape[0]) if X0 is None else X0
     A = 0.6 * nominal_gain(g.nominal)
-    t, _ = _median_time(lambda: simulate_adaptation(T, A, X0, cycles=cycles), 3)
-    out = {"example": "two-mass", "samples": samples, "cycles": cycles, "wall_time": t,
+    t, tc, _ = _median_time(lambda: simulate_adaptation(T, A, X0, cycles=cycles), 3)
+    out = {"example": "two-mass", "samples": samples, "cycles": cycles, "wall_time": t, "cpu_time": tc,
            "plant_cycles_per_s": samples * cycles / t}
     if log:
-        log(f"  Monte Carlo {samples} x {cycles}: {t:.3f} s ({out['plant_cycles_per_s']:.3g} plant-cycles/s)")
+        log(f"  Monte Carlo {samples} x {cycles}: {t:.3f} s wall, {tc:.3f} s CPU "
+            f"({out['plant_cycles_per_s']:.3g} plant-cycles/s)")
     return out
 
 
@@ -550,7 +583,7 @@ def _parallel(cfg, log) -> dict[str, Any]:
     try:
         pool = _pool_efficiency(cfg)
         if sched is not None and cfg["schedule"] and hasattr(sched, "run_point_schedule"):
-            spec = _EXAMPLES / "two_mass.toml"
+            spec = example_path("two_mass.toml")
             speeds = sched.parse_speeds("1.0:1.75:0.05")
             times = {}
             for workers in (1, 2):
@@ -592,7 +625,8 @@ def _targets(res: dict[str, Any]) -> list[dict[str, Any]]:
     ab = next((p for p in res["peers"] if p["case"] == "AB13MD"), None)
     if ab is not None and ab["slycot"].get("status") == "ok":
         sl = ab["slycot"]
-        out.append({"target": "AB13MD no slower than Slycot ab13md", "value": f"time ratio {sl['time_ratio']:.2f}",
+        out.append({"target": "AB13MD no slower than Slycot ab13md (CPU time)",
+                    "value": f"CPU time ratio {sl['time_ratio']:.2f} (wall {sl['wall_ratio']:.2f})",
                     "met": sl["time_ratio"] <= 1.0})
         out.append({"target": "AB13MD bound equal to Slycot's to 1e-6 relative",
                     "value": f"{sl['bound_rel_diff']:.2e}", "met": abs(sl["bound_rel_diff"]) <= 1e-6})
@@ -654,7 +688,7 @@ def _run(cfg: dict[str, Any], size: str, log: Callable[[str], None] | None) -> d
     import cvxpy
     import scipy
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     solvers = installed_solvers()
     res: dict[str, Any] = {
         "size": size,
@@ -662,6 +696,8 @@ def _run(cfg: dict[str, Any], size: str, log: Callable[[str], None] | None) -> d
                     "numpy": np.__version__, "scipy": scipy.__version__, "cvxpy": cvxpy.__version__,
                     "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None},
         "solvers": {k: ("installed" if v else "not installed") for k, v in solvers.items()},
+        "clocks": {"wall_time": "time.perf_counter", "cpu_time": "time.process_time (all threads of the process)",
+                   "ratios": "cpu_time (ours / Slycot, naive / ours); wall ratios beside them"},
     }
     try:
         import slycot
@@ -670,7 +706,7 @@ def _run(cfg: dict[str, Any], size: str, log: Callable[[str], None] | None) -> d
     except ImportError:
         res["solvers"]["slycot"] = "not installed"
     if log:
-        log("mu upper bound (median wall time per call after a warm-up):")
+        log("mu upper bound (median wall and CPU time per call after a warm-up):")
     cases = _cases(cfg, log)
     res["mu"] = _mu_rows(cases, cfg, solvers, log)
     if log:
@@ -684,6 +720,7 @@ def _run(cfg: dict[str, Any], size: str, log: Callable[[str], None] | None) -> d
     res["parallel"] = _parallel(cfg, log)
     res["targets"] = _targets(res)
     res["wall_time"] = time.perf_counter() - t0
+    res["cpu_time"] = time.process_time() - c0
     return res
 
 
@@ -705,41 +742,47 @@ def format_table(res: dict[str, Any]) -> str:
     """
     lines = [f"robustgain bench ({res['size']}): {res['machine']['cpus']} CPUs, {res['machine']['platform']}, "
              f"load {', '.join(f'{v:.1f}' for v in res['machine']['load_average'] or [])}", ""]
-    lines += ["| case | structure | solver | wall ms | solves | solver ms | bound |",
-              "|---|---|---|---:|---:|---:|---:|"]
+    lines += ["| case | structure | solver | wall ms | CPU ms | solves | solver ms | bound |",
+              "|---|---|---|---:|---:|---:|---:|---:|"]
     for r in res["mu"]:
         if "wall_time" in r:
-            lines.append(f"| {r['case']} | {r['structure']} | {r['solver']} | {_ms(r['wall_time'])} | {r['solves']} | "
-                         f"{_ms(r['solve_time'])} | {r['bound']:.10g} |")
+            lines.append(f"| {r['case']} | {r['structure']} | {r['solver']} | {_ms(r['wall_time'])} | "
+                         f"{_ms(r['cpu_time'])} | {r['solves']} | {_ms(r['solve_time'])} | {r['bound']:.10g} |")
         elif r["group"] != "params" or r["solver"] == "native":
-            lines.append(f"| {r['case']} | {r['structure']} | {r['solver']} | {r['status']} | | | |")
-    lines += ["", "ours and Slycot timed call by call in turn; speed-up = naive time / our time", "",
-              "| case | ours ms | Slycot ms | ratio (ours/Slycot) | bound diff (rel) | naive s | speed-up |",
-              "|---|---:|---:|---:|---:|---:|---:|"]
+            lines.append(f"| {r['case']} | {r['structure']} | {r['solver']} | {r['status']} | | | | |")
+    lines += ["", "ours and Slycot timed call by call in turn; ratios and speed-ups use CPU time (process_time), "
+              "wall times beside them; speed-up = naive CPU time / our CPU time", "",
+              "| case | ours CPU ms | Slycot CPU ms | CPU ratio (ours/Slycot) | ours wall ms | Slycot wall ms | "
+              "wall ratio | bound diff (rel) | naive CPU s | naive wall s | speed-up |",
+              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for p in res["peers"]:
         sl, nv = p["slycot"], p["naive"]
-        sl_s = (f"{_ms(sl['ours_interleaved'])} | {_ms(sl['wall_time'])} | {sl['time_ratio']:.2f} | "
+        sl_s = (f"{_ms(sl['ours_interleaved_cpu'])} | {_ms(sl['cpu_time'])} | {sl['time_ratio']:.2f} | "
+                f"{_ms(sl['ours_interleaved'])} | {_ms(sl['wall_time'])} | {sl['wall_ratio']:.2f} | "
                 f"{sl['bound_rel_diff']:.1e}"
-                if sl.get("status") == "ok" else f"{_ms(p['wall_time'])} | {sl['status']} | | ")
-        nv_s = (f"{nv['wall_time']:.2f} | {nv['speedup']:.0f}x" if nv.get("status") == "ok" else f"{nv['status']} |")
+                if sl.get("status") == "ok"
+                else f"{_ms(p['cpu_time'])} | {sl['status']} | | {_ms(p['wall_time'])} | | |")
+        nv_s = (f"{nv['cpu_time']:.2f} | {nv['wall_time']:.2f} | {nv['speedup']:.0f}x" if nv.get("status") == "ok"
+                else f"{nv['status']} | | |")
         lines.append(f"| {p['case']} | {sl_s} | {nv_s} |")
     sc = res["scaling"]
     lines += ["", "Scaling (native solver): " + "; ".join(
         f"time ~ {v['label']}^{v['exponent']:.2f} (per solve ^{v['exponent_per_solve']:.2f})" for v in sc.values())]
-    lines += ["", "| synthesis | wall s | first call s | D-K s | analyses s | spec met | certified rate | "
+    lines += ["", "| synthesis | wall s | CPU s | first call s | D-K s | analyses s | spec met | certified rate | "
               "certified ratio |",
-              "|---|---:|---:|---:|---:|---|---:|---:|"]
+              "|---|---:|---:|---:|---:|---:|---|---:|---:|"]
     for r in res["synthesis"]:
         if r.get("status") == "ok":
-            lines.append(f"| {r['example']} | {r['wall_time']:.3f} | {r['first_call']:.3f} | "
+            lines.append(f"| {r['example']} | {r['wall_time']:.3f} | {r['cpu_time']:.3f} | {r['first_call']:.3f} | "
                          f"{r['timings']['synthesis']:.3f} | "
                          f"{r['timings']['analysis']:.3f} | {r['spec_met']} | {r['certified_rate']:.4g} | "
                          f"{r['certified_ratio']:.4g} |")
         else:
-            lines.append(f"| {r['example']} | {r['status']} | | | | | | |")
+            lines.append(f"| {r['example']} | {r['status']} | | | | | | | |")
     mc, par = res["monte_carlo"], res["parallel"]
     lines += ["", f"Monte Carlo ({mc['example']}): {mc['samples']} plants x {mc['cycles']} cycles in "
-              f"{mc['wall_time']:.3f} s = {mc['plant_cycles_per_s']:.3g} plant-cycles/s",
+              f"{mc['wall_time']:.3f} s wall ({mc['cpu_time']:.3f} s CPU) = {mc['plant_cycles_per_s']:.3g} "
+              "plant-cycles/s (wall)",
               f"Parallel efficiency 1 -> 2 workers: {par['efficiency']:.2f} (1 worker {par['t1']:.2f} s, "
               f"2 workers {par['t2']:.2f} s; {par['method']})",
               f"Parallel efficiency of a bare pool: {par['pool']['efficiency']:.2f} "
@@ -747,7 +790,7 @@ def format_table(res: dict[str, Any]) -> str:
               f"2 workers {par['pool']['t2']:.2f} s; {par['pool']['method']})",
               "", "| target | measured | met |", "|---|---|---|"]
     lines += [f"| {t['target']} | {t['value']} | {'yes' if t['met'] else 'no'} |" for t in res["targets"]]
-    lines += ["", f"total bench time {res['wall_time']:.1f} s"]
+    lines += ["", f"total bench time {res['wall_time']:.1f} s wall, {res['cpu_time']:.1f} s CPU"]
     return "\n".join(lines)
 
 
@@ -766,11 +809,8 @@ def plot_scaling(res: dict[str, Any], path: str | Path) -> None:
     InputError
         For another file suffix.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import matplotlib.ticker
+    from matplotlib.figure import Figure
 
     from robustgain.errors import InputError
     from robustgain.files import atomic_write
@@ -778,7 +818,8 @@ def plot_scaling(res: dict[str, Any], path: str | Path) -> None:
     suffix = Path(path).suffix.lower().lstrip(".")
     if suffix not in {"png", "pdf", "svg"}:
         raise InputError(f"--plot {path}: expected a .png, .pdf or .svg file name")
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    fig = Figure(figsize=(10, 4))  # no pyplot: no backend switch, no figure left open
+    axes = fig.subplots(1, 2)
     for ax, (group, v) in zip(axes, res["scaling"].items()):
         ax.loglog(v["x"], v["wall_time"], "o-", label=f"robustgain (native), slope {v['exponent']:.2f}")
         peers = {p["case"]: p for p in res["peers"]}
@@ -801,4 +842,3 @@ def plot_scaling(res: dict[str, Any], path: str | Path) -> None:
         ax.legend(fontsize=8)
     fig.suptitle(f"robustgain bench ({res['size']}), {res['machine']['cpus']} CPUs")
     atomic_write(path, lambda tmp: fig.savefig(tmp, format=suffix, dpi=120, bbox_inches="tight"))
-    plt.close(fig)

@@ -6,14 +6,23 @@ parsed arguments; returns the exit status).
 
 Exit status: 0 success, 1 infeasible spec (no certified gain), 2 bad input
 (one line on standard error naming the field and the fix, no traceback).
+
+Start-up is cheap: the top-level parser lists every command from the command modules'
+source (their ``register`` functions' ``add_parser("name", help="...")`` calls, read
+with :mod:`ast`), and only the module of the command being run is imported. A module
+whose commands cannot be read that way is imported (see :func:`build_parser`).
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
 import importlib
+import importlib.util
 import sys
 from collections.abc import Sequence
+from functools import cache
+from pathlib import Path
 
 from robustgain import __version__
 from robustgain.errors import InfeasibleSpecError, InputError
@@ -29,6 +38,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "fslq",
     "bench",
     "schedule",
+    "examples",
 )
 
 
@@ -37,8 +47,60 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The full argument parser."""
+@cache
+def _commands(module: str) -> tuple[tuple[str, str | None], ...] | None:
+    """``(name, help)`` of each top-level command that ``robustgain.cli.<module>.register`` adds.
+
+    Read from the module's source without importing it: the calls ``P.add_parser("name",
+    help="...")`` on ``register``'s first parameter ``P``. None when that is not possible
+    (no source, a computed name or help text): the caller then imports the module.
+    """
+    try:
+        spec = importlib.util.find_spec(f"{__name__}.{module}")
+        tree = ast.parse(Path(spec.origin).read_text(encoding="utf-8"))  # type: ignore[union-attr, arg-type]
+    except (AttributeError, ImportError, OSError, SyntaxError, TypeError, ValueError):
+        return None
+    reg = next((f for f in tree.body if isinstance(f, ast.FunctionDef) and f.name == "register"), None)
+    if reg is None or not reg.args.args:
+        return None
+    param = reg.args.args[0].arg
+    found: list[tuple[str, str | None]] = []
+    for node in ast.walk(reg):
+        if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "add_parser"
+                and isinstance(node.func.value, ast.Name) and node.func.value.id == param):
+            continue
+        name = node.args[0] if node.args else None
+        help_ = next((k.value for k in node.keywords if k.arg == "help"), None)
+        if not (isinstance(name, ast.Constant) and isinstance(name.value, str)):
+            return None
+        if help_ is not None and not (isinstance(help_, ast.Constant) and isinstance(help_.value, str)):
+            return None
+        found.append((name.value, None if help_ is None else help_.value))
+    return tuple(found) or None
+
+
+def _command_word(argv: Sequence[str]) -> str | None:
+    """The command in ``argv`` (the top-level parser has no options that take a value)."""
+    for a in argv:
+        if a == "--":
+            return None
+        if not a.startswith("-"):
+            return a
+    return None
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser.
+
+    Parameters
+    ----------
+    command : str, optional
+        The command about to run: its module is imported and registers its full parser.
+        Every other command gets a placeholder parser with its name and help line (enough
+        for ``robustgain --help``), read from its module's source without importing it; a
+        module whose commands cannot be read so is imported too. ``None``: placeholders
+        only (a placeholder command cannot be run; :func:`main` always passes the command).
+    """
     parser = _Parser(
         prog="robustgain",
         description="Robust gain synthesis and verification for rotor unbalance control.",
@@ -46,13 +108,19 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"robustgain {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in COMMAND_MODULES:
-        importlib.import_module(f"robustgain.cli.{name}").register(sub)
+        listed = _commands(name)
+        if listed is None or command in {c for c, _ in listed}:
+            importlib.import_module(f"{__name__}.{name}").register(sub)
+        else:
+            for cmd, help_ in listed:
+                sub.add_parser(cmd, help=help_, add_help=False)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``robustgain`` script."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(_command_word(argv))
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()

@@ -1,4 +1,8 @@
-"""``robustgain demo``: the main job on the shipped two-mass example, end to end."""
+"""``robustgain demo``: the main job on the shipped two-mass example, end to end.
+
+The spec is read from the package (``robustgain/examples/two_mass.toml``), so the demo
+runs from any folder after ``pip install``; ``--spec`` runs it on another file.
+"""
 
 from __future__ import annotations
 
@@ -13,10 +17,11 @@ __all__ = ["register"]
 
 def cmd_demo(args: argparse.Namespace) -> int:
     from robustgain.cli import main
+    from robustgain.files import example_path
 
-    spec = Path(args.spec)
+    spec = example_path("two_mass.toml") if args.spec is None else Path(args.spec)
     if not spec.is_file():
-        raise InputError(f"demo: {spec} not found; run it from the robustgain checkout or pass --spec")
+        raise InputError(f"--spec {spec}: file not found; leave --spec out to use the shipped two_mass.toml")
     out = Path(args.out)
     print(f"$ robustgain synthesize {spec} --output {out / 'two_mass.json'} --plot {out / 'two_mass_history.png'}")
     status = main(["synthesize", str(spec), "--output", str(out / "two_mass.json"),
@@ -33,8 +38,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def register(sub: Any) -> None:
     p = sub.add_parser("demo", help="synthesize and compare gains on the two-mass example",
-                       description="Run synthesize and compare on examples/two_mass.toml.")
-    p.add_argument("--spec", default="examples/two_mass.toml", help="spec file (default examples/two_mass.toml)")
+                       description="Run synthesize and compare on the shipped two_mass.toml "
+                       "(see robustgain examples).")
+    p.add_argument("--spec", default=None, help="spec file (default: the shipped two_mass.toml)")
     p.add_argument("--out", default="out", help="output folder (default out/)")
     p.add_argument("--samples", type=int, default=1000, help="sampled plants (default 1000)")
     p.set_defaults(func=cmd_demo)

@@ -8,13 +8,11 @@ from typing import Any
 __all__ = ["plot_schedule"]
 
 
-def _plt() -> Any:
-    import matplotlib
+def _figure(**kw: Any) -> Any:
+    """A matplotlib Figure without pyplot: no backend is switched and no figure is left open."""
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt
+    return Figure(**kw)
 
 
 def _clip(values: list[float], top: float) -> tuple[list[float], list[int]]:
@@ -46,8 +44,8 @@ def plot_schedule(sched: Any) -> Any:
     -------
     matplotlib.figure.Figure
     """
-    plt = _plt()
-    fig, axes = plt.subplots(2, 1, figsize=(7.0, 5.6), sharex=True)
+    fig = _figure(figsize=(7.0, 5.6))
+    axes = fig.subplots(2, 1, sharex=True)
     t = sched.targets
     tops = (max(1.1, 1.15 * t["convergence_rate"]), 1.0 + 2.0 * (t["performance_ratio"] - 1.0))
     labels = ("certified rate eps", "certified J_n / J_opt")
