@@ -113,7 +113,7 @@ def test_printed_bounds_are_rounded_outwards(capsys):
 
 
 def test_mu_json(capsys):
-    code, out, _ = _run(capsys, ["mu", str(AB13MD), "--blocks", BLOCKS, "--json", "--seed", "3"])
+    code, out, _ = _run(capsys, ["mu", str(AB13MD), "--blocks", BLOCKS, "--json", "--scalings", "--seed", "3"])
     assert code == 0
     d = json.loads(out)
     assert d["blocks"] == BLOCKS
@@ -261,3 +261,114 @@ def test_structure_required(capsys):
         main(["mu", str(AB13MD)])
     assert exc.value.code == 2
     assert "--blocks" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ compact JSON, frequencies, python-control
+def test_mu_json_is_compact_without_scalings(capsys):
+    code, out, _ = _run(capsys, ["mu", str(AB13MD), "--blocks", BLOCKS, "--json"])
+    assert code == 0
+    d = json.loads(out, parse_constant=lambda c: pytest.fail(f"non-standard JSON literal {c}"))
+    assert len(out.splitlines()) < 20  # was ~400 lines with the scalings
+    assert not {"D", "D_left", "G", "history"} & set(d["upper"]) and "delta" not in d["lower"]
+    assert d["upper"]["value"] == pytest.approx(PUBLISHED, rel=1e-6)  # SLICOT AB13MD
+    assert d["upper"]["status"] == "verified" and d["upper"]["certificate"] < 0
+    _fails_with(capsys, ["mu", str(AB13MD), "--blocks", BLOCKS, "--scalings"], "--scalings", "--json")
+
+
+def test_mu_stack_with_frequencies(tmp_path, capsys):
+    M = _ab13md()
+    f = tmp_path / "stack.npy"
+    np.save(f, np.stack([0.5 * M, M, 0.25 * M]))
+    code, out, err = _run(capsys, ["mu", str(f), "--blocks", BLOCKS, "--freqs", "10,20,30", "--freq-unit", "Hz"])
+    assert code == 0, err
+    assert "freq [Hz]" in out and "point 0" not in out
+    assert "at 20 Hz (point 1)" in out  # mu(cM) = |c| mu(M): the largest is the unscaled point
+    code, out, _ = _run(capsys, ["mu", str(f), "--blocks", BLOCKS, "--freqs", "10,20,30", "--json"])
+    d = json.loads(out)
+    assert [p["frequency"] for p in d["points"]] == [10.0, 20.0, 30.0] and d["freq_unit"] == "rad/s"
+    assert d["max_upper_point"] == 1 and d["max_upper_frequency"] == 20.0
+    assert d["points"][1]["upper"]["value"] == pytest.approx(PUBLISHED, rel=1e-6)
+    freqs = tmp_path / "w.txt"
+    freqs.write_text("1\n2\n3\n")
+    code, out, _ = _run(capsys, ["mu", str(f), "--blocks", BLOCKS, "--freqs", str(freqs)])
+    assert code == 0 and "freq [rad/s]" in out
+    _fails_with(capsys, ["mu", str(f), "--blocks", BLOCKS, "--freqs", "1,2"], "--freqs", "2 frequencies", "3 points")
+    _fails_with(capsys, ["mu", str(f), "--blocks", BLOCKS, "--freqs", "1,x,3"], "--freqs")
+    _fails_with(capsys, ["mu", str(f), "--blocks", BLOCKS, "--freqs", "1,-2,3"], "--freqs", ">= 0")
+    _fails_with(capsys, ["mu", str(AB13MD), "--blocks", BLOCKS, "--freqs", "1"], "--freqs", "one matrix")
+
+
+def _tf_response(w):
+    """The 2 x 2 transfer function below evaluated with numpy polynomials (independent of python-control)."""
+    s = 1j * np.asarray(w)
+    return np.stack([np.array([[1 / (x + 1), (2 * x + 1) / (x + 2)], [x / (x + 3), 3 / (x + 4)]]) for x in s])
+
+
+def test_python_control_systems(tmp_path, capsys):
+    control = pytest.importorskip("control")
+    import pickle
+
+    sys_ = control.tf([[[1], [2, 1]], [[1, 0], [3]]], [[[1, 1], [1, 2]], [[1, 3], [1, 4]]])
+    w = np.array([0.1, 1.0, 10.0])
+    tf_file, frd_file, obj_npy = tmp_path / "g.pkl", tmp_path / "g_frd.pkl", tmp_path / "g.npy"
+    with open(tf_file, "wb") as fh:
+        pickle.dump(sys_, fh)
+    with open(frd_file, "wb") as fh:
+        pickle.dump(control.frd(sys_, w), fh)
+    np.save(obj_npy, np.array(sys_, dtype=object), allow_pickle=True)
+    # without --allow-pickle: one line saying what the file is and what to do
+    _fails_with(capsys, ["mu", str(tf_file), "--blocks", "c1 c1"], "pickle", "--allow-pickle")
+    _fails_with(capsys, ["mu", str(obj_npy), "--blocks", "c1 c1"], "Python objects", "--allow-pickle")
+    _fails_with(capsys, ["mu", str(tf_file), "--blocks", "c1 c1", "--allow-pickle"], "--freqs", "TransferFunction")
+    _fails_with(capsys, ["mu", str(frd_file), "--blocks", "c1 c1", "--allow-pickle", "--freqs", "1"],
+                "own frequencies")
+    _fails_with(capsys, ["mu", str(tf_file), "--blocks", "c1", "--allow-pickle", "--freqs", "1"],
+                "2 output(s) and 2 input(s)")
+    # the same stack, evaluated independently with numpy, gives the same bounds
+    ref = tmp_path / "ref.npy"
+    np.save(ref, _tf_response(w))
+    code, out, _ = _run(capsys, ["mu", str(ref), "--blocks", "c1 c1", "--json", "--freqs", "0.1,1,10"])
+    expected = [p["upper"]["value"] for p in json.loads(out)["points"]]
+    for argv in (["mu", str(tf_file), "--blocks", "c1 c1", "--allow-pickle", "--freqs", "0.1,1,10", "--json"],
+                 ["mu", str(frd_file), "--blocks", "c1 c1", "--allow-pickle", "--json"],
+                 ["mu", str(obj_npy), "--blocks", "c1 c1", "--allow-pickle", "--freqs", "0.1,1,10", "--json"]):
+        code, out, err = _run(capsys, argv)
+        assert code == 0, err
+        d = json.loads(out)
+        assert [p["frequency"] for p in d["points"]] == pytest.approx(w.tolist())
+        assert [p["upper"]["value"] for p in d["points"]] == pytest.approx(expected, rel=1e-8)
+    # Hz: the transfer function is evaluated at 2 pi f
+    code, out, _ = _run(capsys, ["mu", str(tf_file), "--blocks", "c1 c1", "--allow-pickle", "--json",
+                                 "--freqs", str(1 / (2 * np.pi)), "--freq-unit", "Hz"])
+    assert json.loads(out)["points"][0]["upper"]["value"] == pytest.approx(expected[1], rel=1e-8)
+
+
+# ----------------------------------------------------------------------------- start-up
+def test_help_imports_no_heavy_module():
+    # robustgain --help and the parser of one command must not load python-control, matplotlib, CVXPY or SciPy
+    import subprocess
+    import sys
+
+    code = ("import sys; from robustgain.cli import build_parser; build_parser(); build_parser('mu'); "
+            "print(sorted(m for m in ('control', 'matplotlib', 'cvxpy', 'scipy') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env={**__import__("os").environ, "PYTHONPATH": str(ROOT)}).stdout
+    assert out.strip() == "[]"
+
+
+def test_listed_commands_match_the_modules():
+    # the top-level parser reads names and help lines from the sources; registering the modules gives the same
+    import importlib
+
+    from robustgain import cli
+
+    listed = {}
+    for a in build_parser()._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            listed = {c.dest: c.help for c in a._choices_actions}
+    real = argparse.ArgumentParser()
+    sub = real.add_subparsers()
+    for name in COMMAND_MODULES:
+        importlib.import_module(f"robustgain.cli.{name}").register(sub)
+        assert cli._commands(name) is not None, f"{name}: commands not readable from the source"
+    assert listed == {c.dest: c.help for c in sub._choices_actions}

@@ -87,3 +87,34 @@ def test_dumps_json_refuses_what_to_jsonable_cannot_encode():
     # to_jsonable leaves unknown objects alone; json then refuses them rather than writing garbage
     with pytest.raises(TypeError):
         dumps_json({"x": object()})
+
+
+def test_shipped_examples_and_the_examples_command(tmp_path, capsys, monkeypatch):
+    import tomllib
+
+    from robustgain.cli import main
+    from robustgain.errors import InputError
+    from robustgain.files import example_names, example_path
+
+    names = example_names()
+    assert {"two_mass.toml", "feedpump.toml", "feedpump_rotor.toml", "ab13md.npy"} <= set(names)
+    assert example_path("two_mass") == example_path("two_mass.toml")
+    tomllib.loads(example_path("two_mass.toml").read_text())  # a real file with the spec
+    with pytest.raises(InputError, match=r"two_mass\.toml"):
+        example_path("nope")
+    assert main(["examples"]) == 0
+    out = capsys.readouterr().out
+    assert all(n in out for n in names) and "ab13md.npy" in out and "(6, 6)" in out
+    monkeypatch.chdir(tmp_path)
+    assert main(["examples", "copy", "feedpump"]) == 0  # with the rotor file it names
+    assert (tmp_path / "feedpump.toml").read_bytes() == example_path("feedpump.toml").read_bytes()
+    assert (tmp_path / "feedpump_rotor.toml").is_file()
+    capsys.readouterr()
+    assert main(["examples", "copy", "two_mass.toml", "sub/mine.toml"]) == 0
+    assert (tmp_path / "sub" / "mine.toml").read_text() == example_path("two_mass.toml").read_text()
+    capsys.readouterr()
+    assert main(["examples", "copy", "two_mass.toml", "sub/mine.toml"]) == 2  # exists: refused, one line
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--force" in err[0]
+    assert main(["examples", "copy", "two_mass.toml", "sub/mine.toml", "--force"]) == 0
+    assert main(["examples", "copy", "nothing"]) == 2
