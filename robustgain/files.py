@@ -46,7 +46,10 @@ __all__ = [
     "example_path",
     "float_from_json",
     "float_to_json",
+    "load_schema",
+    "schema_names",
     "to_jsonable",
+    "validate_json",
 ]
 
 _NONFINITE = {"nan": math.nan, "inf": math.inf, "-inf": -math.inf}
@@ -251,3 +254,48 @@ def example_path(name: str) -> Path:
         with importlib.resources.as_file(res) as src:
             shutil.copyfile(src, out)
     return out  # pragma: no cover
+
+
+# ----------------------------------------------------------------------------- JSON Schemas of the outputs
+def schema_names() -> list[str]:
+    """Names of the JSON Schemas shipped in ``robustgain/schemas`` (one per result file kind).
+
+    Examples
+    --------
+    >>> {"synthesize", "mu", "bench", "common"} <= set(schema_names())
+    True
+    """
+    root = importlib.resources.files("robustgain") / "schemas"
+    suffix = ".schema.json"
+    return sorted(e.name[: -len(suffix)] for e in root.iterdir() if e.name.endswith(suffix))
+
+
+def load_schema(name: str) -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) ``name`` (see :func:`schema_names`) as a dict."""
+    from robustgain.errors import InputError
+
+    if name not in schema_names():
+        raise InputError(f"schema {name!r}: expected one of {', '.join(schema_names())}")
+    res = importlib.resources.files("robustgain") / "schemas" / f"{name}.schema.json"
+    return json.loads(res.read_text(encoding="utf-8"))
+
+
+def validate_json(data: Any, name: str) -> None:
+    """Validate parsed JSON ``data`` against the shipped schema ``name`` (needs ``jsonschema``).
+
+    The schemas refer to each other (``common.schema.json``) by their ``$id``; they are
+    resolved from the package, never fetched.
+
+    Raises
+    ------
+    jsonschema.ValidationError
+        At the first violation (its message names the path).
+    """
+    import jsonschema
+    from referencing import Registry, Resource
+
+    resources = [(load_schema(n)["$id"], Resource.from_contents(load_schema(n))) for n in schema_names()]
+    registry = Registry().with_resources(resources)
+    schema = load_schema(name)
+    jsonschema.Draft202012Validator.check_schema(schema)
+    jsonschema.Draft202012Validator(schema, registry=registry).validate(data)

@@ -4,14 +4,19 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from robustgain.cli import main
+from robustgain.files import validate_json
 
 
 def test_bench_smoke_writes_json_with_the_fields(tmp_path, capsys):
     out = tmp_path / "bench.json"
     plot = tmp_path / "scaling.png"
     assert main(["bench", "--smoke", "--json", str(out), "--plot", str(plot)]) == 0
-    res = json.loads(out.read_text())
+    res = json.loads(out.read_text(), parse_constant=lambda c: pytest.fail(f"non-standard JSON literal {c}"))
+    validate_json(res, "bench")  # the shipped JSON Schema (robustgain/schemas/bench.schema.json)
+    assert res["clocks"]["ratios"].startswith("cpu_time")
     for key in ("machine", "solvers", "mu", "peers", "scaling", "synthesis", "monte_carlo", "parallel", "targets"):
         assert key in res, key
     assert res["solvers"]["native"] == "installed"
@@ -20,16 +25,21 @@ def test_bench_smoke_writes_json_with_the_fields(tmp_path, capsys):
     for row in res["mu"]:
         assert {"case", "structure", "size", "solver", "status"} <= set(row)
         if "wall_time" in row:
-            assert {"solves", "solve_time", "bound"} <= set(row)
-            assert row["bound"] > 0
+            assert {"solves", "solve_time", "bound", "cpu_time"} <= set(row)
+            assert row["bound"] > 0 and row["cpu_time"] >= 0
     ab = next(r for r in res["mu"] if r["case"] == "AB13MD" and r["solver"] == "native")
     assert abs(ab["bound"] - 41.74753408) <= 1e-6 * 41.74753408  # SLICOT AB13MD documentation
     for peer in res["peers"]:
         assert "status" in peer["slycot"] and "status" in peer["naive"]
+        if peer["slycot"]["status"] == "ok":  # the ratio is the CPU-time ratio, the wall one beside it
+            sl = peer["slycot"]
+            assert sl["time_ratio"] == pytest.approx(sl["ours_interleaved_cpu"] / sl["cpu_time"])
+            assert sl["wall_ratio"] == pytest.approx(sl["ours_interleaved"] / sl["wall_time"])
     for group in ("size", "params"):
         assert {"x", "wall_time", "exponent"} <= set(res["scaling"][group])
     assert {"samples", "cycles", "wall_time", "plant_cycles_per_s"} <= set(res["monte_carlo"])
     assert {"t1", "t2", "efficiency", "method"} <= set(res["parallel"])
     assert all({"target", "value", "met"} <= set(t) for t in res["targets"])
     assert plot.stat().st_size > 0
-    assert "| case |" in capsys.readouterr().out
+    table = capsys.readouterr().out
+    assert "| case |" in table and "CPU ratio" in table and "wall ratio" in table
