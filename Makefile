@@ -4,7 +4,9 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-$(shell cat pyproject.toml | cksum | cut -d' ' -f1)
 
-.PHONY: demo test lint bench clean
+BENCH_STAMP := $(VENV)/.bench-$(shell cat pyproject.toml | cksum | cut -d' ' -f1)
+
+.PHONY: demo test lint bench bench-deps clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -24,8 +26,15 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 
-bench: $(STAMP)
-	$(BIN)/robustgain bench --json benchmarks/results.json
+# the peers of `robustgain bench`: Slycot (ab13md) and SCS, from binary wheels (no Fortran compiler needed)
+$(BENCH_STAMP): $(STAMP)
+	$(BIN)/python -m pip install --quiet --only-binary=slycot -e ".[plot,dev,bench]"
+	rm -f $(VENV)/.bench-* && touch $(BENCH_STAMP)
+
+bench-deps: $(BENCH_STAMP)
+
+bench: $(BENCH_STAMP)
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/robustgain bench --json benchmarks/results.json
 
 clean:
 	rm -rf $(VENV) build *.egg-info
