@@ -52,7 +52,7 @@ import time
 import warnings
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -126,7 +126,8 @@ def random_structure(total: int, rng: np.random.Generator, kinds: str = "rcf") -
     >>> str(random_structure(6, np.random.default_rng(0)))
     'f3 f2 f1'
     """
-    pool = [("real", 1), ("complex", 1), ("full", 1), ("full", 2), ("full", 3)]
+    pool: list[tuple[Literal["real", "complex", "full"], int]] = [
+        ("real", 1), ("complex", 1), ("full", 1), ("full", 2), ("full", 3)]
     pool = [p for p in pool if p[0][0] in kinds]
     blocks: list[Block] = []
     left = total
@@ -233,7 +234,10 @@ def naive_mu_upper(M: np.ndarray, s: BlockStructure, tol: float = 1e-6) -> tuple
     solves = 0
     while hi - lo > tol * hi:
         beta = 0.5 * (lo + hi)
-        cons, dl, dr, gs = [], [], [], []
+        cons: list[Any] = []
+        dl: list[Any] = []
+        dr: list[Any] = []
+        gs: list[Any] = []
         for b in s:
             if b.is_scalar:
                 d = cp.Variable((b.rows, b.rows), hermitian=True) if b.rows > 1 else cp.Variable((1, 1))
@@ -337,7 +341,8 @@ def _cases(cfg: dict[str, Any], log: Callable[[str], None] | None) -> list[dict[
     if ab.is_file():
         cases.append({"case": "AB13MD", "M": np.load(ab), "structure": BlockStructure.parse(_AB13MD_BLOCKS),
                       "group": "example"})
-    examples = [("two-mass", example_path("two_mass.toml"), 0.9, math.sqrt(1.25))]
+    examples: list[tuple[str, Path, float | None, float | None]] = [
+        ("two-mass", example_path("two_mass.toml"), 0.9, math.sqrt(1.25))]
     if cfg["feedpump"]:
         examples.append(("feed-pump", example_path("feedpump.toml"), None, None))
     for name, path, eps, gamma in examples:
@@ -470,7 +475,7 @@ def _peer_rows(cases, mu_rows, cfg, log) -> list[dict[str, Any]]:
                              "time_ratio_clock": "cpu", "repeats": it["repeats"],
                              "bound_rel_diff": (ours["bound"] - v) / v if v else float("nan")}
         if s.delta_shape[0] <= cfg["naive_max"] and (c["case"] == "AB13MD" or c["group"] != "params"):
-            t, tc, (v, n) = _timed(lambda M=M, s=s: naive_mu_upper(M, s))
+            t, tc, (v, n) = _timed(lambda: naive_mu_upper(M, s))  # noqa: B023 (called at once)
             row["naive"] = {"status": "ok", "wall_time": t, "cpu_time": tc, "bound": v, "solves": n,
                             "speedup": tc / ours["cpu_time"] if ours["cpu_time"] > 0 else float("nan"),
                             "speedup_wall": t / ours["wall_time"], "speedup_clock": "cpu",
@@ -491,7 +496,7 @@ def _synthesis_rows(cfg, log) -> list[dict[str, Any]]:
     from robustgain.aolc import synthesize
     from robustgain.aolc.spec import load_spec
 
-    rows = []
+    rows: list[dict[str, Any]] = []
     examples = [("two-mass", example_path("two_mass.toml"))]
     if cfg["feedpump"]:
         examples.append(("feed-pump", example_path("feedpump.toml")))
@@ -501,9 +506,11 @@ def _synthesis_rows(cfg, log) -> list[dict[str, Any]]:
             continue
         spec = load_spec(path)
         reps = 1 if cfg is SIZES["smoke"] else 2
-        first, first_cpu, _ = _timed(lambda spec=spec: synthesize(spec.lft, spec.eps, spec.ratio))
-        # (first: includes any one-off set-up in this process)
-        t, tc, res = _median_time(lambda spec=spec: synthesize(spec.lft, spec.eps, spec.ratio), reps)
+        def run(spec: Any = spec) -> Any:
+            return synthesize(spec.lft, spec.eps, spec.ratio)
+
+        first, first_cpu, _ = _timed(run)  # includes any one-off set-up in this process
+        t, tc, res = _median_time(run, reps)
         rows.append({"example": name, "status": "ok", "wall_time": t, "cpu_time": tc, "first_call": first,
                      "first_call_cpu": first_cpu,
                      "spec_met": bool(res.spec_met),
@@ -573,6 +580,7 @@ def _pool_efficiency(cfg) -> dict[str, Any]:
 
 def _parallel(cfg, log) -> dict[str, Any]:
     """Efficiency ``T1 / (2 T2)`` from 1 to 2 workers (a point schedule when available, and a bare pool)."""
+    sched: Any
     try:
         from robustgain import schedule as sched
     except ImportError:
@@ -587,11 +595,11 @@ def _parallel(cfg, log) -> dict[str, Any]:
             speeds = sched.parse_speeds("1.0:1.75:0.05")
             times = {}
             for workers in (1, 2):
-                with tempfile.TemporaryDirectory() as out:
+                with tempfile.TemporaryDirectory() as folder:
                     t0 = time.perf_counter()
-                    sched.run_point_schedule(spec, speeds, out, workers=workers, chain=4, show_progress=False)
+                    sched.run_point_schedule(spec, speeds, folder, workers=workers, chain=4, show_progress=False)
                     times[workers] = time.perf_counter() - t0
-            out = {"method": f"point schedule, two-mass, {len(speeds)} speeds in chains of 4 "
+            out: dict[str, Any] = {"method": f"point schedule, two-mass, {len(speeds)} speeds in chains of 4 "
                    "(2 workers: includes starting the processes)",
                    "t1": times[1], "t2": times[2], "efficiency": times[1] / (2 * times[2]), "pool": pool}
         else:

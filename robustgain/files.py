@@ -55,7 +55,7 @@ __all__ = [
 _NONFINITE = {"nan": math.nan, "inf": math.inf, "-inf": -math.inf}
 
 
-def float_to_json(x: float) -> float | str:
+def float_to_json(x: float | np.floating) -> float | str:
     """A float as strict JSON: itself if finite, else ``"nan"``, ``"inf"`` or ``"-inf"``.
 
     >>> [float_to_json(v) for v in (1.5, float("nan"), float("inf"), -float("inf"))]

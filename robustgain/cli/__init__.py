@@ -23,6 +23,7 @@ import sys
 from collections.abc import Sequence
 from functools import cache
 from pathlib import Path
+from typing import NoReturn
 
 from robustgain import __version__
 from robustgain.errors import InfeasibleSpecError, InputError
@@ -43,7 +44,7 @@ COMMAND_MODULES: tuple[str, ...] = (
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, status 2
+    def error(self, message: str) -> NoReturn:  # one line, status 2
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
@@ -75,7 +76,7 @@ def _commands(module: str) -> tuple[tuple[str, str | None], ...] | None:
             return None
         if help_ is not None and not (isinstance(help_, ast.Constant) and isinstance(help_.value, str)):
             return None
-        found.append((name.value, None if help_ is None else help_.value))
+        found.append((name.value, None if help_ is None else str(help_.value)))
     return tuple(found) or None
 
 

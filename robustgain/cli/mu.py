@@ -301,7 +301,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     shape = " x ".join(str(n) for n in M.shape[-2:])
     print(f"mu of {args.matrix} ({shape}{f', {M.shape[0]} points' if M.ndim == 3 else ''}), blocks '{structure}'")
-    if M.ndim == 2:
+    if not isinstance(res, list):
         b = res
         u, lo = b.upper, b.lower
         print(f"  upper bound  {_rounded(u.value, 10, True):>16}  ({u.status}; certificate {u.certificate:.3e}, "
