@@ -15,6 +15,17 @@ from robustgain.errors import InputError
 __all__ = ["register"]
 
 
+def _shown(spec: Path) -> Path:
+    """``spec`` as the user would type it here: ``examples/NAME`` in a checkout, relative if below ``.``."""
+    here = Path("examples") / spec.name
+    try:
+        if here.is_file() and here.resolve() == spec.resolve():
+            return here
+        return spec.resolve().relative_to(Path.cwd().resolve())
+    except (OSError, ValueError):
+        return spec
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     from robustgain.cli import main
     from robustgain.files import example_path
@@ -22,6 +33,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     spec = example_path("two_mass.toml") if args.spec is None else Path(args.spec)
     if not spec.is_file():
         raise InputError(f"--spec {spec}: file not found; leave --spec out to use the shipped two_mass.toml")
+    spec = _shown(spec)
     out = Path(args.out)
     print(f"$ robustgain synthesize {spec} --output {out / 'two_mass.json'} --plot {out / 'two_mass_history.png'}")
     status = main(["synthesize", str(spec), "--output", str(out / "two_mass.json"),
