@@ -43,3 +43,27 @@ def test_bench_smoke_writes_json_with_the_fields(tmp_path, capsys):
     assert plot.stat().st_size > 0
     table = capsys.readouterr().out
     assert "| case |" in table and "CPU ratio" in table and "wall ratio" in table
+
+
+def test_scaling_plot_leaves_pyplot_and_the_backend_alone(tmp_path):
+    # object-oriented matplotlib: no pyplot import, no backend switch, nothing left open
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = f"""
+import sys, matplotlib
+before = matplotlib.get_backend()
+from robustgain.bench import plot_scaling
+v = {{"label": "total block size", "x": [4, 8], "wall_time": [0.001, 0.004], "exponent": 2.0}}
+res = {{"size": "smoke", "machine": {{"cpus": 2}}, "scaling": {{"size": v, "params": dict(v, label="params")}},
+       "peers": [], "mu": []}}
+plot_scaling(res, {str(tmp_path / "s.png")!r})
+print("matplotlib.pyplot" in sys.modules, matplotlib.get_backend() == before)
+"""
+    root = Path(__file__).resolve().parents[1]
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env={**os.environ, "PYTHONPATH": str(root), "MPLBACKEND": "svg"}).stdout
+    assert out.split() == ["False", "True"]
+    assert (tmp_path / "s.png").stat().st_size > 0

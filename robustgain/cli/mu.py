@@ -249,7 +249,7 @@ def _json_lines(out: dict[str, Any]) -> str:
             val = "[\n" + ",\n".join("    " + dumps_json(x) for x in v) + "\n  ]"
         else:
             val = dumps_json(v)
-        items.append(f"  {json.dumps(k)}: {val}")
+        items.append(f"  {dumps_json(k)}: {val}")
     return "{\n" + ",\n".join(items) + "\n}"
 
 
