@@ -356,6 +356,18 @@ def test_help_imports_no_heavy_module():
     assert out.strip() == "[]"
 
 
+def test_package_names_are_lazy_and_all_resolve():
+    import subprocess
+    import sys
+
+    code = ("import sys, robustgain; heavy = [m for m in ('cvxpy', 'scipy', 'control') if m in sys.modules]; "
+            "missing = [n for n in robustgain.__all__ if getattr(robustgain, n, None) is None]; "
+            "print(heavy, missing, sorted(set(robustgain.__all__) - set(dir(robustgain))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env={**__import__("os").environ, "PYTHONPATH": str(ROOT)}).stdout
+    assert out.split() == ["[]", "[]", "[]"]
+
+
 def test_listed_commands_match_the_modules():
     # the top-level parser reads names and help lines from the sources; registering the modules gives the same
     import importlib
