@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 LAYERS = [
-    {"errors", "specfile", "files", "progress", "threads"},
+    {"errors", "specfile", "files", "progress", "threads", "examples"},
     {"uncertainty"},
     {"mu"},
     {"plants"},

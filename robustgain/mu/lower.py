@@ -96,6 +96,7 @@ from robustgain.errors import StructureError
 from robustgain.files import complex_to_json, to_jsonable
 from robustgain.mu.verified import eigenvalue_enclosure
 from robustgain.uncertainty import BlockStructure
+from robustgain.threads import with_single_blas_thread
 
 __all__ = ["MuLowerBound", "mu_lower_bound"]
 
@@ -702,6 +703,7 @@ class _MixedRun:
 
 
 # --------------------------------------------------------------------------- public API
+@with_single_blas_thread
 def mu_lower_bound(
     M: Any,
     structure: BlockStructure | str | Any,
