@@ -95,8 +95,8 @@ import scipy.optimize
 from robustgain.errors import StructureError
 from robustgain.files import complex_to_json, to_jsonable
 from robustgain.mu.verified import eigenvalue_enclosure
-from robustgain.uncertainty import BlockStructure
 from robustgain.threads import with_single_blas_thread
+from robustgain.uncertainty import BlockStructure
 
 __all__ = ["MuLowerBound", "mu_lower_bound"]
 
