@@ -197,19 +197,23 @@ class _AStepLMI:
 _A_STEP_CACHE: dict[tuple, _AStepLMI] = {}
 
 
-def _a_step_native(terms, m: int, n: int, radius: float) -> np.ndarray | None:
+def _a_step_native(terms, m: int, n: int, radius: float,
+                   fixed: list[float | None] | None = None) -> np.ndarray | None:
     """The A-step SDP by a dense barrier method (numpy): no CVXPY compilation, same problem.
 
     ``min t`` over ``dA`` (complex ``m x n``) and ``t`` subject to, for every term,
     ``[[t I - j(Gt Mt - Mt^H Gt), Mt^H], [Mt, I]] >= 0`` with ``Mt = M0 + L dA R``, and
     ``||dA||_F <= radius``. Variables: real and imaginary parts of ``dA`` and ``t``;
     damped Newton steps on ``tau t - sum logdet F - log(radius^2 - ||dA||^2)``.
+    ``fixed[i]`` (optional): term ``i`` is a hard constraint with its ``t`` fixed at that
+    value instead of sharing the objective (the J-ratio kept while the rate alone is minimised).
     Returns ``dA`` or None (then the caller uses the CVXPY problem).
     """
     k = m * n
     blocks = []
     t0 = 0.0
-    for M0, Gt_, Lm, Rm in terms:
+    fixed = fixed or [None] * len(terms)
+    for (M0, Gt_, Lm, Rm), tf in zip(terms, fixed):
         q, p = M0.shape
         N = np.einsum("qa,bp->abqp", Lm, Rm).reshape(k, q, p)  # dA = E_ab -> L E_ab R, row-major
         N = np.concatenate([N, 1j * N])
@@ -228,7 +232,11 @@ def _a_step_native(terms, m: int, n: int, radius: float) -> np.ndarray | None:
         C[p:, p:] = np.eye(q)
         C = 0.5 * (C + C.conj().T)
         B = 0.5 * (B + np.conj(np.swapaxes(B, -1, -2)))
-        t0 = max(t0, float(np.linalg.eigvalsh(M0.conj().T @ M0 + 1j * (GM0 - GM0.conj().T))[-1]))
+        if tf is not None:
+            C = C + tf * B[-1]
+            B[-1] = 0.0
+        else:
+            t0 = max(t0, float(np.linalg.eigvalsh(M0.conj().T @ M0 + 1j * (GM0 - GM0.conj().T))[-1]))
         blocks.append((C, B, B.reshape(2 * k + 1, -1)))
     nv = 2 * k + 1
     z = np.zeros(nv)
@@ -487,6 +495,293 @@ def _tighten(g, A, eps, ratio, optimize, max_iter, history, log, note=None, alph
     return A, met_eps, met_ratio
 
 
+# ----------------------------------------------------------------------------- scenario route
+@dataclass
+class _Design:
+    """Working state of the scenario route (normalised units)."""
+
+    A: np.ndarray
+    deltas: np.ndarray
+    how: str
+    scenario: Any
+    sampled_rate: float
+    sampled_ratio: float
+
+
+def _worst_on(gs: UncertainLFT, A: np.ndarray, deltas: np.ndarray, measure: str) -> tuple[float, float]:
+    from robustgain.aolc.scenario import sampled_rates, sampled_ratios
+
+    T = gs.upper(deltas)
+    return float(np.max(sampled_rates(A, T, measure))), float(np.max(sampled_ratios(A, T)))
+
+
+def _scenario_design(gs: UncertainLFT, bound: float, optimize: str, measure: str, deltas: np.ndarray, how: str,
+                     seed_gains: list[np.ndarray], starts: int, seed: int, rounds: int = 2) -> _Design:
+    """Scenario min-max, then adversarial plants (local worst cases, mu lower bound) added and re-solved."""
+    from robustgain.aolc.scenario import scenario_minmax, worst_plants
+
+    sc = scenario_minmax(gs.upper(deltas), bound, optimize=optimize, measure=measure, starts=starts,
+                         seed_gains=seed_gains, seed=seed)
+    for _ in range(rounds):
+        r, q = _worst_on(gs, sc.gain, deltas, measure)
+        extra = [worst_plants(gs, sc.gain, deltas, measure=measure, what="rate"),
+                 worst_plants(gs, sc.gain, deltas, what="ratio", mu_lower=False)]
+        extra = np.concatenate(extra)
+        if not len(extra):
+            break
+        r2, q2 = _worst_on(gs, sc.gain, extra, measure)
+        if r2 <= r * (1 + 1e-6) and q2 <= max(q, bound if optimize == "rate" else q) * (1 + 1e-6):
+            break
+        deltas = np.concatenate([deltas, extra])
+        how = how + f" + {len(extra)} adversarial"
+        sc = scenario_minmax(gs.upper(deltas), bound, optimize=optimize, measure=measure, starts=3,
+                             seed_gains=[sc.gain], seed=seed)
+    r, q = _worst_on(gs, sc.gain, deltas, measure)
+    return _Design(sc.gain, deltas, how, sc, r, q)
+
+
+def _boxes_of(gs: UncertainLFT, partition) -> list[UncertainLFT]:
+    from robustgain.aolc.subbox import sub_lft
+
+    if partition is None:
+        return [gs]
+    return [sub_lft(gs, b.lo, b.hi) for b in partition.boxes]
+
+
+def _union_scale(lfts: list[UncertainLFT], A: np.ndarray, which: str, rtol: float = 1e-4):
+    """Certified value over a fixed partition: the worst of the per-box certified scales."""
+    from robustgain.aolc.analysis import certified_scale
+    from robustgain.aolc.subbox import BLOCKS
+
+    out = []
+    for h in lfts:
+        try:
+            blk = BLOCKS[which](h, A)
+        except InputError:
+            return math.inf, []
+        out.append(certified_scale(blk, rtol=rtol, x_min=1.0 if which == "performance" else 1e-9))
+    return max(c.value for c in out), out
+
+
+def _refine(gs: UncertainLFT, A: np.ndarray, rate_lfts: list[UncertainLFT], perf_lfts: list[UncertainLFT],
+            gamma_max: float, history: list[DKStep], *, polish_only: bool, steps: int = 6,
+            log: Callable[[str], None] | None = None) -> tuple[np.ndarray, float]:
+    """Lower the certified rate over a partition by D-K steps; the J ratio is kept certified.
+
+    ``polish_only``: the ratio-neutral polish ``A -> C A`` (``C`` invertible ``m x m``): the
+    rate block ``[C A G21, I + C A G22]`` is affine in ``C`` so the step at fixed scalings is
+    one convex LMI, and ``J_n/J_opt`` (row space of ``A``) and its certificate do not change.
+    Otherwise a full A-step: the rate alone is minimised with the performance LMIs at
+    ``gamma_max`` as hard constraints (fixed ``t``), and the ratio is re-certified.
+    """
+    n, m = gs.shape
+    name = "polish C" if polish_only else "A-step, ratio fixed"
+    cur, _ = _union_scale(rate_lfts, A, "rate")
+    if not math.isfinite(cur):
+        return A, cur
+    radius = 0.3 * (1.0 if polish_only else float(np.linalg.norm(A)))
+    history.append(DKStep(name, 0, cur, math.nan, True, radius))
+    fails = 0
+    for it in range(1, steps + 1):
+        eps = cur * (1.0 - 1e-4)
+        terms, fixed = [], []
+        for h in rate_lfts:
+            blk = rate_block(h, A)
+            ub = mu_upper_bound(blk.matrix(eps), blk.structure, rtol=1e-5)
+            if ub.status != "verified":
+                return A, cur
+            Lh, Rh = _half_matrices(ub.scalings)
+            M0, Gt = ub.scalings.normalised(blk.matrix(eps))
+            left, right = _rate_step_model(h, eps)
+            if polish_only:
+                right = A @ right  # d(C A) = dC A
+            terms.append((M0, Gt, Lh @ left, right @ Rh))
+            fixed.append(None)
+        if not polish_only:
+            for h in perf_lfts:
+                pb = performance_block(h, A)
+                up = mu_upper_bound(pb.matrix(gamma_max), pb.structure, rtol=1e-5)
+                if up.status != "verified":
+                    return A, cur
+                Lh, Rh = _half_matrices(up.scalings)
+                M0, Gt = up.scalings.normalised(pb.matrix(gamma_max))
+                left, right = _performance_step_model(h, A, gamma_max)
+                t_now = float(np.linalg.eigvalsh(M0.conj().T @ M0 + 1j * (Gt @ M0 - M0.conj().T @ Gt.conj().T))[-1])
+                terms.append((M0, Gt, Lh @ left, right @ Rh))
+                fixed.append(max(0.995, t_now * (1 + 1e-6) + 1e-9))
+        d = _a_step_native(terms, m, m if polish_only else n, radius, fixed)
+        accepted = False
+        if d is not None and np.all(np.isfinite(d)):
+            A_new = (np.eye(m) + d) @ A if polish_only else A + d
+            new, _ = _union_scale(rate_lfts, A_new, "rate")
+            ok = new < cur * (1 - 1e-5)
+            if ok and not polish_only:
+                gam, _ = _union_scale(perf_lfts, A_new, "performance")
+                ok = gam <= gamma_max
+            if ok:
+                A, cur, accepted = A_new, new, True
+        history.append(DKStep(name, it, cur, math.nan, accepted, radius))
+        if log:
+            log(f"{name} {it}: certified rate {cur:.5g} ({'accepted' if accepted else 'rejected'}, "
+                f"trust {radius:.3g})")
+        if accepted:
+            radius *= 1.5
+            fails = 0
+        else:
+            radius *= 0.3
+            fails += 1
+            if fails >= 2:
+                break
+    return A, cur
+
+
+def _certify(g: UncertainLFT, gs: UncertainLFT, scale: float, A_s: np.ndarray, eps: float, ratio: float,
+             measure: str, alpha: float | None, ref_rate: float, ref_ratio: float, max_boxes: int,
+             budget: float | None) -> tuple[GainCertificate, dict[str, Any]]:
+    """Whole-box certificate, then branch and bound on the real parameters where it is conservative."""
+    from robustgain.aolc.analysis import ScaleCertificate, certified_scale
+    from robustgain.aolc.subbox import certify_subboxes, rho_rate_block
+
+    A = A_s / scale
+    cert = analyze(g, A, eps=eps, ratio=ratio, alpha=alpha, rtol=1e-4)
+    info: dict[str, Any] = {}
+    multi = sum(1 for b in gs.structure if b.kind == "real") >= 2
+    if measure == "rho":
+        rho = certified_scale(rho_rate_block(gs, A_s), rtol=1e-4)
+        info["rho_whole_box"] = rho.value
+    if not (multi and cert.rate.verified and math.isfinite(cert.convergence_rate)):
+        return cert, info
+    rate_bb = certify_subboxes(gs, A_s, "rate", reference=ref_rate, max_boxes=max_boxes, whole=None,
+                               time_budget=budget)
+    perf_bb = certify_subboxes(gs, A_s, "performance", reference=math.sqrt(max(ref_ratio, 1.0)),
+                               target=math.sqrt(ratio), max_boxes=max_boxes, time_budget=budget)
+    info["subboxes"] = {"rate": rate_bb.to_dict(), "performance": perf_bb.to_dict()}
+    new_rate = min(cert.convergence_rate, rate_bb.value)
+    gam = perf_bb.value if math.isfinite(perf_bb.value) else math.inf
+    new_ratio = min(cert.performance_ratio, gam**2)
+    if new_rate >= cert.convergence_rate and new_ratio >= cert.performance_ratio:
+        return cert, info
+    rsc = cert.rate if rate_bb.value >= cert.convergence_rate else ScaleCertificate(
+        rate_bb.value, rate_bb.worst.certificate.bound, cert.rate.lower, rate_bb.solves)
+    psc = cert.performance if gam**2 >= cert.performance_ratio else ScaleCertificate(
+        gam, perf_bb.worst.certificate.bound, 1.0, perf_bb.solves)
+
+    def mu_at(bb, which, x):
+        from robustgain.aolc.subbox import BLOCKS, sub_lft
+
+        vals = []
+        for b in bb.boxes:
+            blk = BLOCKS[which](sub_lft(gs, b.lo, b.hi), A_s)
+            vals.append(mu_upper_bound(blk.matrix(x), blk.structure,
+                                       initial=None if b.certificate.bound is None else b.certificate.bound.scalings
+                                       ).value)
+        return max(vals)
+
+    mu_r = mu_at(rate_bb, "rate", eps) if rsc is not cert.rate else cert.mu_rate
+    mu_p = mu_at(perf_bb, "performance", math.sqrt(ratio)) if psc is not cert.performance else cert.mu_performance
+    cert = GainCertificate(new_rate, new_ratio, rsc, psc, mu_r, mu_p, cert.unstable_witness, cert.kappa, cert.time,
+                           {"subboxes": info["subboxes"]})
+    return cert, info
+
+
+def _verdict(target: float, lower: float | None, scenario: float, certified: float, met: bool) -> str:
+    if met:
+        return "met"
+    if lower is not None and lower > target:
+        return "out of reach (proved: the dual bound on the samples is above the target)"
+    if scenario > target * (1 + 1e-6):
+        return "out of reach on the samples (estimate: the best sampled worst case found is above the target)"
+    return "missed (a gain meeting the target on the samples exists; its certificate is above the target)"
+
+
+def _scenario_synthesis(g, gs, scale, eps, ratio, optimize, measure, alpha, history, log, note, samples, seed,
+                        max_boxes, starts, extra_gains, budget):
+    """The scenario route: sampled min-max, adversarial plants, certification, refinement, branch and bound."""
+    from robustgain.aolc.scenario import rate_lower_bound, scenario_deltas
+
+    mode = optimize or "rate"
+    bound = ratio if mode == "rate" else eps
+    deltas, how = scenario_deltas(gs, random=samples, seed=seed)
+    seeds = [A for _, A in _starts(gs, eps)] + list(extra_gains)
+    t0 = time.perf_counter()
+    des = _scenario_design(gs, bound, mode, measure, deltas, how, seeds, starts, seed)
+    best_sampled = des.scenario.rate if mode == "rate" else des.scenario.ratio
+    if note:
+        note(f"scenario min-max over {len(des.deltas)} plants ({des.how}): worst {'rate' if mode == 'rate' else 'ratio'}"
+             f" {best_sampled:.5g} ({time.perf_counter() - t0:.2f} s)")
+    multi = sum(1 for b in gs.structure if b.kind == "real") >= 2
+    A_s = des.A
+    # the ratio certificate: back the sampled target off until the certificate meets it
+    cur_bound = bound
+    for attempt in range(4):
+        cert, info = _certify(g, gs, scale, A_s, eps, ratio, measure, alpha, des.sampled_rate, des.sampled_ratio,
+                              max_boxes, budget)
+        over = (cert.performance_ratio - ratio) if mode == "rate" else (cert.convergence_rate - eps)
+        if not (math.isfinite(over) and over > 0) or attempt == 3:
+            break
+        cur_bound = cur_bound - 1.2 * over - 1e-4 * bound
+        if note:
+            note(f"certified {'ratio' if mode == 'rate' else 'rate'} above the target by {over:.3g}: "
+                 f"sampled target {cur_bound:.5g}")
+        des = _scenario_design(gs, cur_bound, mode, measure, des.deltas, des.how, [A_s], 3, seed, rounds=1)
+        A_s = des.A
+    # refinement of the certified rate (rate mode, sigma)
+    if mode == "rate" and measure == "sigma" and math.isfinite(cert.convergence_rate) and \
+            cert.performance_ratio <= ratio:
+        from robustgain.aolc.subbox import sub_lft
+
+        parts = cert.extra.get("subboxes") if cert.extra else None
+
+        def lfts(key):
+            if not parts:
+                return [gs]
+            from robustgain.aolc.subbox import certify_subboxes  # noqa: F401
+
+            return [sub_lft(gs, b["lo"], b["hi"]) for b in parts[key]["boxes"]] if parts[key]["subboxes"] <= 8 \
+                else [gs]
+
+        r_l = lfts("rate")
+        A_p, v_p = _refine(gs, A_s, r_l, [gs], math.sqrt(ratio), history, polish_only=True, log=log)
+        A_f, v_f = _refine(gs, A_p, r_l, lfts("performance"), math.sqrt(min(ratio, cert.performance_ratio) if
+                           not parts else ratio), history, polish_only=False, log=log)
+        if v_f < cert.convergence_rate * (1 - 1e-5):
+            c2, info2 = _certify(g, gs, scale, A_f, eps, ratio, measure, alpha, *_worst_on(gs, A_f, des.deltas,
+                                 measure), max_boxes, budget)
+            if c2.meets(1.0, ratio) and c2.convergence_rate < cert.convergence_rate:
+                A_s, cert, info = A_f, c2, info2
+    T = gs.upper(des.deltas)
+    lower = None
+    if measure == "sigma" and mode == "rate":
+        lb = rate_lower_bound(T)
+        lower = lb["value"]
+    r_s, q_s = _worst_on(gs, A_s, des.deltas, measure)
+    target = eps if mode == "rate" else ratio
+    certified = cert.convergence_rate if mode == "rate" else cert.performance_ratio
+    gap = {
+        "samples": int(len(des.deltas)),
+        "samples_how": des.how,
+        "rate_measure": measure,
+        "certified_rate": cert.convergence_rate,
+        "certified_ratio": cert.performance_ratio,
+        "sampled_worst_rate": r_s,
+        "sampled_worst_ratio": q_s,
+        "scenario_best": best_sampled,
+        "scenario_best_is": ("best worst-case rate over the samples of any gain with J_n/J_opt <= "
+                             f"{bound:g} on them" if mode == "rate" else
+                             f"best worst-case J_n/J_opt over the samples of any gain with rate <= {bound:g}")
+        + " (an estimate: the problem is not convex; best of the local runs)",
+        "scenario_starts": des.scenario.starts,
+        "rate_lower_bound": lower,
+        "rate_lower_bound_is": None if lower is None else
+        "any gain, J ratio ignored: convex in A, dual bound re-checked in numpy (an honest lower bound)",
+        "gap": certified - best_sampled,
+        "verdict": _verdict(target, lower if mode == "rate" else None, best_sampled, certified,
+                            cert.meets(eps, ratio)),
+        **info,
+    }
+    return A_s, cert, gap
+
+
 def synthesize(
     g: UncertainLFT,
     eps: float,
@@ -499,8 +794,24 @@ def synthesize(
     log: Callable[[str], None] | None = None,
     note: Callable[[str], None] | None = None,
     raise_infeasible: bool = False,
+    rate_measure: str = "sigma",
+    gap: bool | None = None,
+    samples: int = 200,
+    seed: int = 0,
+    scenario_starts: int = 12,
+    max_boxes: int = 48,
 ) -> SynthesisResult:
     """Synthesize a gain certified to converge at rate ``eps`` with ``J_n / J_opt <= ratio``.
+
+    Without ``optimize``: D-K iteration from the default starts (seed 002, Eq. 17); if it
+    does not meet the spec the scenario route below is tried too (a failed local run is not
+    taken as infeasibility). With ``optimize``: the **scenario route** -- the sampled
+    min-max (:func:`robustgain.aolc.scenario.scenario_minmax`: exact grid of one or two real
+    parameters, otherwise box centre, corners and random plants; adversarial plants added),
+    certification, the ratio-neutral polish ``A -> C A`` and D-K steps with the J ratio as a
+    hard constraint (rate mode), and branch and bound over multi-parameter boxes
+    (:func:`robustgain.aolc.subbox.certify_subboxes`). Its optimality gap (``extra["optimality"]``)
+    gives the sampled worst case of the gain, the scenario min-max and a convex lower bound.
 
     Parameters
     ----------
@@ -510,13 +821,14 @@ def synthesize(
         Target convergence rate, ``0 < eps < 1``.
     ratio : float
         Target performance ratio ``J_n / J_opt``, ``>= 1``.
+    optimize : {None, "rate", "performance"}
+        ``"rate"``: the fastest certified rate with ``J_n/J_opt <= ratio``; ``"performance"``:
+        the smallest certified ratio with rate ``<= eps``.
     alpha : float, optional
         Run the D-K iteration on the seed's performance block ``S(G, W)`` with this finite
         ``alpha`` (Eq. 13a) instead of the exact ``alpha = infinity`` block. The reported
         certificate is always the exact one (valid for any gain); the seed's ``kappa`` bound
         of Eq. 12 is reported next to it.
-    optimize : {None, "rate", "performance"}
-        After meeting the spec, keep tightening ``eps`` (or ``ratio``) while a certificate exists.
     max_iter : int
         D-K iterations per start.
     starts : list of (name, gain), optional
@@ -524,9 +836,20 @@ def synthesize(
     log : callable, optional
         Receives one line per D-K iteration.
     note : callable, optional
-        Receives one line per tightening step of ``optimize`` (progress of long runs).
+        Receives one line per stage of ``optimize`` (progress of long runs).
     raise_infeasible : bool
         Raise :class:`InfeasibleSpecError` (carrying the best result) when the spec is not met.
+    rate_measure : {"sigma", "rho"}
+        Rate the scenario route minimises: ``sigma_max(I + A T)`` (per-cycle contraction,
+        default) or the spectral radius (asymptotic rate). Both are certified and reported.
+    gap : bool, optional
+        Compute the optimality gap also without ``optimize`` (default: only with it).
+    samples, seed : int
+        Random plants of the scenario problem (multi-parameter boxes) and their seed.
+    scenario_starts : int
+        Local runs of the scenario min-max.
+    max_boxes : int
+        Budget of sub-boxes of the branch and bound.
 
     Returns
     -------
@@ -542,6 +865,10 @@ def synthesize(
     (True, True, True)
     >>> res.nominal.convergence_rate > 1.0   # the nominal gain is not certified (it diverges at k1 = 0.5)
     True
+    >>> best = synthesize(g, eps=0.9, ratio=1.25, optimize="rate")
+    >>> gap = best.extra["optimality"]
+    >>> bool(gap["scenario_best"] <= best.certificate.convergence_rate < 1.01 * gap["scenario_best"])
+    True
     """
     if not (0.0 < eps < 1.0) or not math.isfinite(eps):
         raise InputError(f"eps: expected a convergence rate in (0, 1), got {eps:g}")
@@ -549,34 +876,70 @@ def synthesize(
         raise InputError(f"performance ratio: expected J_n/J_opt >= 1, got {ratio:g}")
     if optimize not in (None, "rate", "performance"):
         raise InputError(f"optimize: expected 'rate' or 'performance', got {optimize!r}")
+    if rate_measure not in ("sigma", "rho"):
+        raise InputError(f"rate measure: expected 'sigma' or 'rho', got {rate_measure!r}")
     if alpha is not None and not (math.isfinite(alpha) and alpha > 0):
         raise InputError(f"alpha: expected a finite number > 0 (or none for the exact form), got {alpha!r}")
     t0 = time.perf_counter()
     A_nom = nominal_gain(g.nominal)
     history: list[DKStep] = []
     gs, scale = _normalised(g)
-    starts_s = [(name, A0 * scale) for name, A0 in starts] if starts else _starts(gs, eps)
-    A, obj = _dk(gs, eps, ratio, starts_s, max_iter, history, log, alpha=alpha)
-    met_eps, met_ratio = eps, ratio
-    if A is not None and obj < 1.0 and optimize:
-        A, met_eps, met_ratio = _tighten(gs, A, eps, ratio, optimize, max_iter, history, log, note, alpha)
+    extra: dict[str, Any] = {}
+    A = None
+    cert = None
+    if optimize is None:
+        starts_s = [(name, A0 * scale) for name, A0 in starts] if starts else _starts(gs, eps)
+        A, obj = _dk(gs, eps, ratio, starts_s, max_iter, history, log, alpha=alpha)
+    if optimize is not None or gap or A is None or not obj < 1.0:
+        dk_gain = [] if A is None else [A]
+        A_sc, cert_sc, opt = _scenario_synthesis(
+            g, gs, scale, eps, ratio, optimize, rate_measure, alpha, history, log, note, samples, seed,
+            max_boxes, scenario_starts, dk_gain, None)
+        extra["optimality"] = opt
+        if optimize is not None or A is None or not obj < 1.0:
+            A, cert = A_sc, cert_sc
     t_syn = time.perf_counter() - t0
     A = A_nom if A is None else A / scale
-    cert = analyze(g, A, eps=eps, ratio=ratio, alpha=alpha)  # mu reported at the requested targets
-    if optimize == "rate" and cert.meets(eps, ratio):
+    if cert is None or alpha is not None:
+        cert = analyze(g, A, eps=eps, ratio=ratio, alpha=alpha)  # mu reported at the requested targets
+    met_eps, met_ratio = eps, ratio
+    if optimize == "rate" and cert.meets(1.0 - 1e-12, ratio):
         met_eps = cert.convergence_rate  # the best value the final certificate proves
-    elif optimize == "performance" and cert.meets(eps, ratio):
+    elif optimize == "performance" and cert.meets(eps, math.inf):
         met_ratio = cert.performance_ratio
     nom = analyze(g, A_nom, eps=eps, ratio=ratio, alpha=alpha)
     if optimize is None and nom.meets(eps, ratio) and not (
             cert.meets(eps, ratio) and cert.convergence_rate <= nom.convergence_rate):
         A, cert = A_nom, nom  # the nominal gain is certified to the spec and converges faster: keep it
+    if "optimality" in extra:
+        extra["optimality"]["certified_rate"] = cert.convergence_rate
+        extra["optimality"]["certified_ratio"] = cert.performance_ratio
+        extra["optimality"]["certified_rho"] = _certified_rho(gs, A * scale, extra["optimality"], rate_measure)
     t_all = time.perf_counter() - t0
     met = cert.meets(eps, ratio)
+    if rate_measure == "rho" and "optimality" in extra:
+        met = bool(extra["optimality"]["certified_rho"] <= eps and cert.performance_ratio <= ratio)
     res = SynthesisResult(A, A_nom, cert, nom, met_eps, met_ratio, met, tuple(history),
-                          {"synthesis": t_syn, "analysis": t_all - t_syn, "total": t_all}, optimize)
+                          {"synthesis": t_syn, "analysis": t_all - t_syn, "total": t_all}, optimize, extra)
     if raise_infeasible and not met:
         raise InfeasibleSpecError(
             f"no gain certified to eps = {eps:g}, J_n/J_opt <= {ratio:g}; best certified: "
             f"rate {cert.convergence_rate:.4g}, ratio {cert.performance_ratio:.4g}", best=res)
     return res
+
+
+def _certified_rho(gs: UncertainLFT, A_s: np.ndarray, opt: dict[str, Any], measure: str) -> float:
+    """Certified asymptotic rate ``max rho(I + A T)`` (repeated complex scalar block); equals sigma for m = 1."""
+    from robustgain.aolc.analysis import certified_scale
+    from robustgain.aolc.scenario import sampled_rates
+    from robustgain.aolc.subbox import certify_subboxes, rho_rate_block
+
+    if A_s.shape[0] == 1:
+        return float(opt["certified_rate"])
+    whole = certified_scale(rho_rate_block(gs, A_s), rtol=1e-4)
+    if measure != "rho" or sum(1 for b in gs.structure if b.kind == "real") < 2:
+        return min(whole.value, float(opt["certified_rate"]))
+    d = gs.sample_deltas(np.random.default_rng(1), 400)
+    ref = float(np.max(sampled_rates(A_s, gs.upper(d), "rho")))
+    bb = certify_subboxes(gs, A_s, "rho", reference=ref, max_boxes=16, whole=whole, tol=5e-3)
+    return min(bb.value, float(opt["certified_rate"]))

@@ -1,0 +1,475 @@
+"""Sampled (scenario) min-max design of convergent-control gains, and its bounds.
+
+On a finite set of plants ``T_1 ... T_K`` of the uncertainty set:
+
+* the **sampled worst rate** of a gain ``A`` is ``max_k r(I + A T_k)`` with ``r`` the
+  largest singular value (``"sigma"``: per-cycle contraction) or the spectral radius
+  (``"rho"``: asymptotic rate);
+* the **sampled worst ratio** is ``max_k J_n/J_opt(T_k, A)`` (:func:`robustgain.aolc.blocks.worst_ratio`);
+* the **scenario min-max** minimises the worst rate subject to the worst ratio (or the
+  converse, for ``optimize="performance"``), in epigraph form with analytic gradients
+  (SLSQP, many starts). The ratio constraint is not convex in ``A``: the result is an
+  estimate (an upper bound of the scenario optimum, found locally);
+* the **rate alone** ``min_A max_k sigma_max(I + A T_k)`` is convex in ``A``;
+  :func:`rate_lower_bound` solves its dual and re-checks the dual certificate in numpy,
+  so it is an honest lower bound of the rate of *any* gain on those samples (hence over
+  the whole set, and of every certified rate).
+
+Every certified rate (mu over the whole set) is at least the sampled worst rate of the
+same gain; the scenario optimum is therefore a yardstick for the synthesis: a certified
+rate close to it cannot be improved much.
+
+All matrices are those of the caller (the synthesis works in units where ``||T_hat|| = 1``).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from robustgain.errors import InputError
+from robustgain.lft import UncertainLFT
+
+__all__ = [
+    "ScenarioResult",
+    "scenario_deltas",
+    "scenario_minmax",
+    "rate_lower_bound",
+    "sampled_rates",
+    "sampled_ratios",
+    "worst_plants",
+]
+
+RATE_MEASURES = ("sigma", "rho")
+
+
+# ----------------------------------------------------------------------------- plants
+def scenario_deltas(g: UncertainLFT, *, random: int = 200, grid: int | None = None,
+                    seed: int = 0) -> tuple[np.ndarray, str]:
+    """The sampled plants of the scenario problem, as a stack of structured ``Delta``.
+
+    One or two real parameters (and nothing else): an exact grid of the box, ``grid``
+    points per parameter (default 201 for one parameter, 41 for two). Otherwise: the box
+    centre, the corners of the real parameters (up to 10 of them; 2^p plants) and
+    ``random`` uniform samples (``numpy.random.default_rng(seed)``).
+
+    Returns ``(deltas, description)``.
+
+    Examples
+    --------
+    >>> from robustgain.plants import two_mass_example
+    >>> from robustgain.lft import dynamic_stiffness_lft
+    >>> g = dynamic_stiffness_lft(two_mass_example(), 1.2)
+    >>> d, how = scenario_deltas(g)
+    >>> d.shape, how
+    ((201, 1, 1), 'grid of 201 values of k1')
+    """
+    s = g.structure
+    real = [b.kind == "real" for b in s]
+    if all(real) and len(s) <= 2:
+        n = grid or (201 if len(s) == 1 else 41)
+        axes = [np.linspace(-1.0, 1.0, n)] * len(s)
+        pts = np.array(list(itertools.product(*axes)))
+        names = " x ".join(p.name if p is not None else "delta" for p in g.parameters)
+        return np.stack([s.assemble(list(c)) for c in pts]), f"grid of {len(pts)} values of {names}"
+    parts = [s.assemble([0.0 if b.is_scalar else np.zeros((b.rows, b.cols)) for b in s])[None]]
+    nreal = sum(real)
+    ncorner = 0
+    if 0 < nreal <= 10:
+        for signs in itertools.product((-1.0, 1.0), repeat=nreal):
+            it = iter(signs)
+            vals = [next(it) if r else (0.0 if b.is_scalar else np.zeros((b.rows, b.cols))) for b, r in zip(s, real)]
+            parts.append(s.assemble(vals)[None])
+        ncorner = 2**nreal
+    if random > 0:
+        parts.append(g.sample_deltas(np.random.default_rng(seed), random))
+    deltas = np.concatenate(parts)
+    return deltas, f"box centre, {ncorner} corners, {random} random plants (seed {seed})"
+
+
+# ----------------------------------------------------------------------------- measures and gradients
+def _sigma_and_grad(A: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``sigma_max(I + A T_k)`` and ``G_k`` with ``d sigma_k = Re sum(conj(G_k) * dA)``."""
+    m = A.shape[0]
+    E = np.eye(m) + A @ T
+    U, S, Vh = np.linalg.svd(E)
+    u = U[..., :, 0]
+    v = np.conj(Vh[..., 0, :])
+    Tv = np.einsum("kij,kj->ki", T, v)
+    return S[..., 0], u[:, :, None] * np.conj(Tv)[:, None, :]
+
+
+def _rho_and_grad(A: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Spectral radius of ``I + A T_k`` and its gradient (simple dominant eigenvalue)."""
+    m = A.shape[0]
+    E = np.eye(m) + A @ T
+    lam, X = np.linalg.eig(E)
+    j = np.argmax(np.abs(lam), axis=-1)
+    k = np.arange(len(T))
+    lj = lam[k, j]
+    x = X[k, :, j]
+    yh = np.linalg.inv(X)[k, j, :]  # left eigenvector row, y^H x = 1
+    s = np.conj(lj) / np.maximum(np.abs(lj), 1e-300)
+    Tx = np.einsum("kij,kj->ki", T, x)
+    # d|lam| = Re(s y^H dA T x) = Re sum(conj(G) dA) with G = conj(s) y (T x)^H, y = conj(yh)
+    G = (np.conj(s)[:, None] * np.conj(yh))[:, :, None] * np.conj(Tx)[:, None, :]
+    return np.abs(lj), G
+
+
+def _ratio_and_grad(A: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``J_n/J_opt = ||P N||^2`` per plant and its gradient (``P = I - T (A T)^-1 A``)."""
+    K, n, m = T.shape
+    if n == m:
+        return np.ones(K), np.zeros((K, m, n), complex)
+    R = np.linalg.inv(A @ T)
+    P = np.eye(n) - T @ R @ A
+    Uf = np.linalg.svd(T, full_matrices=True)[0]
+    N = Uf[..., :, m:]
+    PN = P @ N
+    U, S, Vh = np.linalg.svd(PN)
+    u = U[..., :, 0]
+    v = np.conj(Vh[..., 0, :])
+    sig = S[..., 0]
+    a = np.einsum("kij,kj->ki", PN, v)  # P N v (n)
+    b = np.einsum("ki,kij->kj", np.conj(u), T @ R)  # u^H T R (m)
+    # d r = -2 sig Re(u^H T R dA P N v) = Re sum(conj(G) dA), G = -2 sig (b^H)(a^H)... as an m x n matrix
+    G = -2.0 * sig[:, None, None] * np.conj(b)[:, :, None] * np.conj(a)[:, None, :]
+    return sig**2, G
+
+
+def sampled_rates(A: np.ndarray, T: np.ndarray, measure: str = "sigma") -> np.ndarray:
+    """Rate of ``A`` on each plant of the stack ``T``: ``sigma_max`` or spectral radius of ``I + A T_k``."""
+    A = np.asarray(A, complex)
+    E = np.eye(A.shape[0]) + A @ T
+    if measure == "sigma":
+        return np.linalg.norm(E, ord=2, axis=(-2, -1))
+    if measure == "rho":
+        return np.max(np.abs(np.linalg.eigvals(E)), axis=-1)
+    raise InputError(f"rate measure: expected 'sigma' or 'rho', got {measure!r}")
+
+
+def sampled_ratios(A: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """``J_n/J_opt`` of ``A`` on each plant of ``T`` (inf where ``A T`` is singular)."""
+    from robustgain.aolc.blocks import worst_ratio
+
+    A = np.asarray(A, complex)
+    with np.errstate(all="ignore"):
+        try:
+            return worst_ratio(T, A)
+        except np.linalg.LinAlgError:
+            return np.full(len(T), math.inf)
+
+
+# ----------------------------------------------------------------------------- min-max
+@dataclass(frozen=True)
+class ScenarioResult:
+    """Outcome of :func:`scenario_minmax` on a stack of sampled plants.
+
+    Attributes
+    ----------
+    gain : ndarray (m, n)
+        The best gain found (feasible on the samples when ``feasible``).
+    rate, ratio : float
+        Its worst rate and worst ``J_n/J_opt`` over the samples.
+    feasible : bool
+        The sampled constraint (ratio, or rate for ``optimize="performance"``) holds.
+    starts : int
+        Local runs (SLSQP) made.
+    values : tuple of float
+        The objective reached by each feasible run (spread = how non-convex it looks).
+    """
+
+    gain: np.ndarray
+    rate: float
+    ratio: float
+    feasible: bool
+    starts: int
+    values: tuple[float, ...]
+    measure: str = "sigma"
+    optimize: str = "rate"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"rate": self.rate, "ratio": self.ratio, "feasible": self.feasible, "starts": self.starts,
+                "measure": self.measure, "optimize": self.optimize,
+                "best_values": sorted(self.values)[:5]}
+
+
+def _pack(A: np.ndarray) -> np.ndarray:
+    return np.concatenate([A.real.ravel(), A.imag.ravel()])
+
+
+def _unpack(x: np.ndarray, m: int, n: int) -> np.ndarray:
+    k = m * n
+    return (x[:k] + 1j * x[k:2 * k]).reshape(m, n)
+
+
+def _local(T: np.ndarray, A0: np.ndarray, bound: float, optimize: str, measure: str,
+           maxiter: int = 200) -> tuple[np.ndarray, float, float]:
+    """One SLSQP run of the epigraph problem from ``A0``; returns ``(A, worst rate, worst ratio)``."""
+    from scipy.optimize import minimize
+
+    K, n, m = T.shape
+    rate_fn = _sigma_and_grad if measure == "sigma" else _rho_and_grad
+    k = m * n
+    cache: dict[bytes, tuple] = {}
+
+    def ev(z):
+        key = z[:-1].tobytes()
+        if key not in cache:
+            A = _unpack(z, m, n)
+            with np.errstate(all="ignore"):
+                try:
+                    r, gr = rate_fn(A, T)
+                    q, gq = _ratio_and_grad(A, T)
+                except np.linalg.LinAlgError:
+                    r = q = np.full(K, 1e6)
+                    gr = gq = np.zeros((K, m, n), complex)
+            cache.clear()
+            cache[key] = (r, gr, q, gq)
+        return cache[key]
+
+    def jac_rows(G):
+        return np.hstack([G.real.reshape(K, k), G.imag.reshape(K, k)])
+
+    if optimize == "rate":
+        def cons(z):
+            r, _, q, _ = ev(z)
+            return np.concatenate([z[-1] - r, bound - q])
+
+        def cons_jac(z):
+            _, gr, _, gq = ev(z)
+            J1 = np.hstack([-jac_rows(gr), np.ones((K, 1))])
+            J2 = np.hstack([-jac_rows(gq), np.zeros((K, 1))])
+            return np.vstack([J1, J2])
+    else:
+        def cons(z):
+            r, _, q, _ = ev(z)
+            return np.concatenate([bound - r, z[-1] - q])
+
+        def cons_jac(z):
+            _, gr, _, gq = ev(z)
+            J1 = np.hstack([-jac_rows(gr), np.zeros((K, 1))])
+            J2 = np.hstack([-jac_rows(gq), np.ones((K, 1))])
+            return np.vstack([J1, J2])
+
+    x0 = _pack(A0)
+    r0, _, q0, _ = ev(np.append(x0, 0.0))
+    t0 = float(np.max(r0) if optimize == "rate" else np.max(q0))
+    c = np.zeros(2 * k + 1)
+    c[-1] = 1.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sol = minimize(lambda z: z[-1], np.append(x0, min(t0, 1e6)), jac=lambda z: c, method="SLSQP",
+                       constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
+                       options={"maxiter": maxiter, "ftol": 1e-10})
+    A = _unpack(sol.x, m, n)
+    return A, float(np.max(sampled_rates(A, T, measure))), float(np.max(sampled_ratios(A, T)))
+
+
+def _starting_gains(T: np.ndarray, A_seed: list[np.ndarray], starts: int, rng: np.random.Generator):
+    """Seed gains, the nominal gains of some sampled plants, and random perturbations of them."""
+    from robustgain.aolc.blocks import nominal_gain
+
+    out = list(A_seed)
+    idx = rng.choice(len(T), size=min(len(T), max(0, starts - len(out)) // 2 + 1), replace=False)
+    for i in idx:
+        try:
+            out.append(nominal_gain(T[i]))
+        except InputError:
+            pass
+    base = list(out)
+    while len(out) < starts:
+        A = base[len(out) % len(base)]
+        scale = float(np.linalg.norm(A)) / math.sqrt(A.size)
+        out.append(A + 0.3 * scale * (rng.standard_normal(A.shape) + 1j * rng.standard_normal(A.shape)))
+    return out[:max(starts, len(A_seed))]
+
+
+def _tune_scale(T: np.ndarray, A: np.ndarray, measure: str) -> np.ndarray:
+    """``c A`` with the complex ``c`` minimising the sampled worst rate (same ratio: row space kept)."""
+    from scipy.optimize import minimize
+
+    def f(x):
+        return float(np.max(sampled_rates((x[0] + 1j * x[1]) * A, T, measure)))
+
+    best = min((np.array([c, 0.0]) for c in (1.0, 0.75, 0.5, 0.35, 0.25)), key=f)
+    sol = minimize(f, best, method="Nelder-Mead", options={"xatol": 1e-6, "fatol": 1e-8, "maxiter": 200})
+    return (sol.x[0] + 1j * sol.x[1]) * A
+
+
+def scenario_minmax(
+    T: np.ndarray,
+    bound: float,
+    *,
+    optimize: str = "rate",
+    measure: str = "sigma",
+    starts: int = 12,
+    seed_gains: list[np.ndarray] | None = None,
+    seed: int = 0,
+) -> ScenarioResult:
+    """Best worst case over sampled plants: ``min_A max_k rate_k`` s.t. ``max_k ratio_k <= bound``.
+
+    ``optimize="performance"``: ``min_A max_k ratio_k`` s.t. ``max_k rate_k <= bound``.
+    Epigraph form, analytic gradients, SLSQP from ``starts`` gains (``seed_gains`` first,
+    then nominal gains of sampled plants and random perturbations). Non-convex (the
+    ratio depends on the row space of ``A``): the value is an estimate, not a bound.
+
+    Examples
+    --------
+    >>> from robustgain.plants import two_mass_example
+    >>> from robustgain.lft import dynamic_stiffness_lft
+    >>> g = dynamic_stiffness_lft(two_mass_example(), 1.2)
+    >>> d, _ = scenario_deltas(g, grid=41)
+    >>> res = scenario_minmax(g.upper(d), 1.25, starts=4)
+    >>> res.feasible, bool(res.ratio <= 1.25 + 1e-6), bool(0.5 < res.rate < 0.7)
+    (True, True, True)
+    """
+    if optimize not in ("rate", "performance"):
+        raise InputError(f"optimize: expected 'rate' or 'performance', got {optimize!r}")
+    if measure not in RATE_MEASURES:
+        raise InputError(f"rate measure: expected 'sigma' or 'rho', got {measure!r}")
+    T = np.asarray(T, complex)
+    rng = np.random.default_rng(seed)
+    from robustgain.aolc.blocks import nominal_gain
+
+    seeds = list(seed_gains or [])
+    A_c = nominal_gain(T.mean(axis=0))
+    seeds.append(_tune_scale(T, A_c, measure))
+    best: tuple[float, np.ndarray, float, float] | None = None
+    values = []
+    tol = 1e-7 * max(1.0, bound)
+    runs = 0
+    for A0 in _starting_gains(T, seeds, starts, rng):
+        runs += 1
+        A, r, q = _local(T, A0, bound, optimize, measure)
+        if not (np.all(np.isfinite(A)) and math.isfinite(r) and math.isfinite(q)):
+            continue
+        feas = (q <= bound + tol) if optimize == "rate" else (r <= bound + tol)
+        obj = r if optimize == "rate" else q
+        if feas:
+            values.append(obj)
+        key = (0 if feas else 1, obj if feas else (q - bound if optimize == "rate" else r - bound))
+        if best is None or key < best[0]:
+            best = (key, A, r, q)
+    assert best is not None
+    (flag, _), A, r, q = best
+    return ScenarioResult(A, r, q, flag == 0, runs, tuple(values), measure, optimize)
+
+
+# ----------------------------------------------------------------------------- convex lower bound
+def rate_lower_bound(T: np.ndarray) -> dict[str, Any]:
+    """Lower bound of ``min_A max_k sigma_max(I + A T_k)`` (any gain, these plants) from its dual.
+
+    Weak duality: for any ``W_k`` (``m x m``) with ``sum_k ||W_k||_* <= 1`` (nuclear norm)
+    and ``sum_k T_k W_k^H = 0``, every gain has ``max_k ||I + A T_k|| >= sum_k Re tr W_k``.
+    The dual is solved by CVXPY (Clarabel); the ``W_k`` are then projected onto the
+    equality in numpy and rescaled to the nuclear-norm ball, and the bound is evaluated from
+    them -- a solver status is not trusted.
+
+    Returns ``{"value", "primal" (the convex min-max value, for the duality gap), "residual"}``.
+    """
+    import cvxpy as cp
+
+    T = np.asarray(T, complex)
+    K, n, m = T.shape
+    # a gain with A T_k = -I on every sample (least squares) makes the rate 0: the bound 0 is then exact
+    Tall = np.concatenate(list(T), axis=1)  # n x (K m)
+    A_ls = -np.linalg.lstsq(Tall.T, np.tile(np.eye(m), (K, 1)), rcond=None)[0].T
+    primal0 = float(np.max(sampled_rates(A_ls, T)))
+    if primal0 <= 1e-9:
+        return {"value": 0.0, "primal": primal0, "residual": 0.0}
+    if m == 1:  # W_k scalars: nuclear norm = modulus, one vector variable
+        w1 = cp.Variable(K, complex=True)
+        prob = cp.Problem(cp.Maximize(cp.real(cp.sum(w1))),
+                          [cp.norm1(w1) <= 1, T[:, :, 0].T @ cp.conj(w1) == 0])
+        W = None
+    else:
+        W = [cp.Variable((m, m), complex=True) for _ in range(K)]
+        prob = cp.Problem(cp.Maximize(cp.real(sum(cp.trace(w) for w in W))),
+                          [sum(cp.normNuc(w) for w in W) <= 1, sum(T[k] @ W[k].H for k in range(K)) == 0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            prob.solve(solver=cp.CLARABEL)
+        except cp.error.SolverError:
+            return {"value": 0.0, "primal": None, "residual": None}
+    if (w1.value if W is None else W[0].value) is None:
+        return {"value": 0.0, "primal": None, "residual": None}
+    Wv = np.asarray(w1.value).reshape(K, 1, 1) if W is None else np.stack([np.asarray(w.value) for w in W])
+    # project onto sum_k T_k W_k^H = 0: linear in vec(W_k^H) = conj(W_k)^T
+    # (T_k W_k^H)[a, b] = sum_i T_k[a, i] W_k^H[i, b]: column (k, i, j) of the map is T_k[:, i] e_j^T
+    Bm = np.einsum("kai,bj->abkij", T, np.eye(m)).reshape(n * m, K * m * m)
+    w = np.conj(np.swapaxes(Wv, 1, 2)).reshape(-1)
+    w = w - np.linalg.pinv(Bm) @ (Bm @ w)
+    Wh = w.reshape(K, m, m)
+    Wp = np.conj(np.swapaxes(Wh, 1, 2))
+    nuc = float(np.sum(np.linalg.svd(Wp, compute_uv=False)))
+    if nuc <= 0:
+        return {"value": 0.0, "primal": None, "residual": None}
+    Wp = Wp / max(nuc, 1.0)
+    residual = float(np.linalg.norm(np.einsum("kij,kjl->il", T, np.conj(np.swapaxes(Wp, 1, 2)))))
+    value = float(np.sum(np.trace(Wp, axis1=1, axis2=2).real))
+    return {"value": max(value, 0.0), "primal": float(prob.value), "residual": residual}
+
+
+# ----------------------------------------------------------------------------- adversarial plants
+def worst_plants(g: UncertainLFT, A: np.ndarray, deltas: np.ndarray, *, measure: str = "sigma",
+                 what: str = "rate", top: int = 4, mu_lower: bool = True) -> np.ndarray:
+    """Plants of the box where ``A`` does worst, beyond the samples ``deltas``.
+
+    Local maximisation (L-BFGS-B over the real parameters, in ``[-1, 1]``) of the rate (or
+    ``J_n/J_opt``, ``what="ratio"``) from the ``top`` worst samples, plus (rate only) the
+    parametric part of the mu lower bound's destabilising perturbation of the rate block at
+    ``eps`` just below the sampled worst. Only real scalar blocks are moved; other blocks keep
+    their sampled value. Returns a stack of ``Delta`` (possibly empty).
+    """
+    from scipy.optimize import minimize
+
+    s = g.structure
+    T = g.upper(deltas)
+    f_all = sampled_rates(A, T, measure) if what == "rate" else sampled_ratios(A, T)
+    order = np.argsort(-f_all)[:top]
+    real = [i for i, b in enumerate(s) if b.kind == "real"]
+    starts_at = [(rs.start, cs.start) for rs, cs in zip(s.row_slices(), s.col_slices())]
+    out = []
+    if real:
+        def make(d0, x):
+            d = d0.copy()
+            for xi, i in zip(x, real):
+                b = s.blocks[i]
+                r0, c0 = starts_at[i]
+                d[r0:r0 + b.rows, c0:c0 + b.cols] = xi * np.eye(b.rows)
+            return d
+
+        for i in order:
+            d0 = deltas[i]
+            x0 = np.array([float(np.real(d0[starts_at[j]])) for j in real])
+
+            def neg(x, d0=d0):
+                Tx = g.upper(make(d0, x)[None])
+                v = sampled_rates(A, Tx, measure) if what == "rate" else sampled_ratios(A, Tx)
+                return -float(v[0]) if np.isfinite(v[0]) else 0.0
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                sol = minimize(neg, x0, method="L-BFGS-B", bounds=[(-1.0, 1.0)] * len(real),
+                               options={"maxiter": 50})
+            if -sol.fun > f_all[i] + 1e-9:
+                out.append(make(d0, sol.x))
+    if mu_lower and what == "rate" and measure == "sigma":
+        from robustgain.aolc.blocks import rate_block
+        from robustgain.mu import mu_lower_bound
+
+        blk = rate_block(g, A)
+        lb = mu_lower_bound(blk.matrix(float(np.max(f_all))), blk.structure, restarts=4)
+        if lb.delta is not None and lb.value >= 1.0:
+            parts = blk.structure.split(lb.delta)[: len(s)]
+            vals = [float(np.clip(np.real(np.asarray(p).ravel()[0]), -1, 1)) if b.kind == "real" else p
+                    for p, b in zip(parts, s)]
+            out.append(s.assemble(vals))
+    return np.stack(out) if out else np.zeros((0, *deltas.shape[1:]), complex)
