@@ -695,8 +695,12 @@ def _verdict(target: float, lower: float | None, scenario: float, certified: flo
 
 
 def _scenario_synthesis(g, gs, scale, eps, ratio, optimize, measure, alpha, history, log, note, samples, seed,
-                        max_boxes, starts, extra_gains, budget):
-    """The scenario route: sampled min-max, adversarial plants, certification, refinement, branch and bound."""
+                        max_boxes, starts, extra_gains, budget, full=True):
+    """The scenario route: sampled min-max, adversarial plants, certification, refinement, branch and bound.
+
+    ``full=False``: the scenario stage only (the optimality gap of another gain); ``cert`` is then None.
+    Returns ``(gain, certificate, gap, sampled deltas)``.
+    """
     from robustgain.aolc.scenario import rate_lower_bound, scenario_deltas
 
     mode = optimize or "rate"
@@ -709,8 +713,11 @@ def _scenario_synthesis(g, gs, scale, eps, ratio, optimize, measure, alpha, hist
     if note:
         note(f"scenario min-max over {len(des.deltas)} plants ({des.how}): worst {'rate' if mode == 'rate' else 'ratio'}"
              f" {best_sampled:.5g} ({time.perf_counter() - t0:.2f} s)")
-    multi = sum(1 for b in gs.structure if b.kind == "real") >= 2
     A_s = des.A
+    cert, info = None, {}
+    if not full:
+        lower = rate_lower_bound(gs.upper(des.deltas))["value"] if measure == "sigma" and mode == "rate" else None
+        return A_s, None, _gap_dict(des, mode, bound, lower, info), des.deltas
     # the ratio certificate: back the sampled target off until the certificate meets it
     cur_bound = bound
     for attempt in range(4):
@@ -749,37 +756,54 @@ def _scenario_synthesis(g, gs, scale, eps, ratio, optimize, measure, alpha, hist
                                  measure), max_boxes, budget)
             if c2.meets(1.0, ratio) and c2.convergence_rate < cert.convergence_rate:
                 A_s, cert, info = A_f, c2, info2
-    T = gs.upper(des.deltas)
     lower = None
     if measure == "sigma" and mode == "rate":
-        lb = rate_lower_bound(T)
-        lower = lb["value"]
-    r_s, q_s = _worst_on(gs, A_s, des.deltas, measure)
-    target = eps if mode == "rate" else ratio
-    certified = cert.convergence_rate if mode == "rate" else cert.performance_ratio
-    gap = {
+        lower = rate_lower_bound(gs.upper(des.deltas))["value"]
+    return A_s, cert, _gap_dict(des, mode, bound, lower, info), des.deltas
+
+
+def _gap_dict(des: _Design, mode: str, bound: float, lower: float | None, info: dict[str, Any]) -> dict[str, Any]:
+    """The scenario part of the optimality gap (the gain's own numbers are added by :func:`_finish_gap`)."""
+    best = des.scenario.rate if mode == "rate" else des.scenario.ratio
+    return {
         "samples": int(len(des.deltas)),
         "samples_how": des.how,
-        "rate_measure": measure,
-        "certified_rate": cert.convergence_rate,
-        "certified_ratio": cert.performance_ratio,
-        "sampled_worst_rate": r_s,
-        "sampled_worst_ratio": q_s,
-        "scenario_best": best_sampled,
+        "rate_measure": des.scenario.measure,
+        "optimize": mode,
+        "scenario_best": best,
         "scenario_best_is": ("best worst-case rate over the samples of any gain with J_n/J_opt <= "
                              f"{bound:g} on them" if mode == "rate" else
                              f"best worst-case J_n/J_opt over the samples of any gain with rate <= {bound:g}")
         + " (an estimate: the problem is not convex; best of the local runs)",
-        "scenario_starts": des.scenario.starts,
+        "scenario_feasible": des.scenario.feasible,
         "rate_lower_bound": lower,
         "rate_lower_bound_is": None if lower is None else
         "any gain, J ratio ignored: convex in A, dual bound re-checked in numpy (an honest lower bound)",
-        "gap": certified - best_sampled,
-        "verdict": _verdict(target, lower if mode == "rate" else None, best_sampled, certified,
-                            cert.meets(eps, ratio)),
         **info,
     }
-    return A_s, cert, gap
+
+
+def _finish_gap(opt: dict[str, Any], gs: UncertainLFT, A_s: np.ndarray, deltas: np.ndarray, cert: GainCertificate,
+                eps: float, ratio: float, measure: str) -> dict[str, Any]:
+    """Add the returned gain's certified and sampled numbers, the gap and the verdict."""
+    from robustgain.aolc.scenario import sampled_rates, sampled_ratios
+
+    T = gs.upper(deltas)
+    opt["certified_rate"] = cert.convergence_rate
+    opt["certified_ratio"] = cert.performance_ratio
+    opt["certified_rho"] = _certified_rho(gs, A_s, opt, measure) if math.isfinite(cert.convergence_rate) \
+        else math.inf
+    opt["sampled_worst_rate"] = float(np.max(sampled_rates(A_s, T, "sigma")))
+    opt["sampled_worst_rho"] = float(np.max(sampled_rates(A_s, T, "rho")))
+    opt["sampled_worst_ratio"] = float(np.max(sampled_ratios(A_s, T)))
+    mode = opt["optimize"]
+    rate_c = opt["certified_rho"] if measure == "rho" else cert.convergence_rate
+    certified = rate_c if mode == "rate" else cert.performance_ratio
+    opt["gap"] = certified - opt["scenario_best"]
+    met = bool(rate_c <= eps and cert.performance_ratio <= ratio and cert.verified)
+    target = eps if mode == "rate" else ratio
+    opt["verdict"] = _verdict(target, opt["rate_lower_bound"], opt["scenario_best"], certified, met)
+    return opt
 
 
 def synthesize(
@@ -890,13 +914,15 @@ def synthesize(
     if optimize is None:
         starts_s = [(name, A0 * scale) for name, A0 in starts] if starts else _starts(gs, eps)
         A, obj = _dk(gs, eps, ratio, starts_s, max_iter, history, log, alpha=alpha)
+    deltas = None
     if optimize is not None or gap or A is None or not obj < 1.0:
         dk_gain = [] if A is None else [A]
-        A_sc, cert_sc, opt = _scenario_synthesis(
+        full = optimize is not None or A is None or not obj < 1.0
+        A_sc, cert_sc, opt, deltas = _scenario_synthesis(
             g, gs, scale, eps, ratio, optimize, rate_measure, alpha, history, log, note, samples, seed,
-            max_boxes, scenario_starts, dk_gain, None)
+            max_boxes, scenario_starts, dk_gain, None, full=full)
         extra["optimality"] = opt
-        if optimize is not None or A is None or not obj < 1.0:
+        if full and (optimize is not None or A is None or cert_sc.meets(eps, ratio)):
             A, cert = A_sc, cert_sc
     t_syn = time.perf_counter() - t0
     A = A_nom if A is None else A / scale
@@ -912,9 +938,7 @@ def synthesize(
             cert.meets(eps, ratio) and cert.convergence_rate <= nom.convergence_rate):
         A, cert = A_nom, nom  # the nominal gain is certified to the spec and converges faster: keep it
     if "optimality" in extra:
-        extra["optimality"]["certified_rate"] = cert.convergence_rate
-        extra["optimality"]["certified_ratio"] = cert.performance_ratio
-        extra["optimality"]["certified_rho"] = _certified_rho(gs, A * scale, extra["optimality"], rate_measure)
+        _finish_gap(extra["optimality"], gs, A * scale, deltas, cert, eps, ratio, rate_measure)
     t_all = time.perf_counter() - t0
     met = cert.meets(eps, ratio)
     if rate_measure == "rho" and "optimality" in extra:

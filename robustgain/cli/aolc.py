@@ -14,7 +14,7 @@ import numpy as np
 from robustgain.cli._common import check_writable, save_figure, write_json
 from robustgain.errors import InfeasibleSpecError, InputError
 
-__all__ = ["format_synthesis", "register"]
+__all__ = ["format_optimality", "format_synthesis", "register"]
 
 
 def _fmt(x: float | None, digits: int = 4) -> str:
@@ -58,9 +58,38 @@ def format_synthesis(spec: Any, res: Any) -> str:
     if res.optimize:
         best = res.eps if res.optimize == "rate" else res.ratio
         lines.append(f"  --optimize {res.optimize}: tightest certified target {best:.4g}")
+    opt = res.extra.get("optimality") if res.extra else None
+    if opt:
+        lines.extend(format_optimality(opt))
     lines.append(f"  spec met: {'yes' if res.spec_met else 'NO'}   (D-K: {iters} A-steps over {starts} start(s), "
                  f"{res.timings['synthesis']:.2f} s; certification {res.timings['analysis']:.2f} s)")
     return "\n".join(lines)
+
+
+def format_optimality(opt: dict[str, Any]) -> list[str]:
+    """The optimality-gap lines of the synthesis report (``SynthesisResult.extra["optimality"]``)."""
+    lines = [
+        f"  optimality gap ({opt['samples']} sampled plants: {opt['samples_how']}):",
+        f"    {'':<34}{'rate sigma':>12}{'rate rho':>12}{'J_n/J_opt':>12}",
+        f"    {'certified, this gain':<34}{_fmt(opt['certified_rate']):>12}{_fmt(opt.get('certified_rho')):>12}"
+        f"{_fmt(opt['certified_ratio']):>12}",
+        f"    {'sampled worst case, this gain':<34}{_fmt(opt['sampled_worst_rate']):>12}"
+        f"{_fmt(opt['sampled_worst_rho']):>12}{_fmt(opt['sampled_worst_ratio']):>12}",
+        f"    best sampled worst {'rate' if opt['optimize'] == 'rate' else 'J_n/J_opt'} of any gain "
+        f"(scenario min-max, {opt['rate_measure'] if opt['optimize'] == 'rate' else 'ratio'}; an estimate): "
+        f"{_fmt(opt['scenario_best'])}",
+    ]
+    if opt.get("rate_lower_bound") is not None:
+        lines.append(f"    lower bound, rate alone over the samples (convex, J ratio ignored): "
+                     f"{_fmt(opt['rate_lower_bound'])}")
+    sb = opt.get("subboxes")
+    if sb:
+        r, p = sb["rate"], sb["performance"]
+        lines.append(f"    branch and bound: rate {_fmt(r['whole_box'])} on the whole box -> {_fmt(r['value'])} over "
+                     f"{r['subboxes']} sub-boxes; J_n/J_opt {_fmt(p['whole_box'] ** 2)} -> {_fmt(p['value'] ** 2)} "
+                     f"over {p['subboxes']}")
+    lines.append(f"    verdict: {opt['verdict']}")
+    return lines
 
 
 def _load_gain(path: str, shape: tuple[int, int]) -> np.ndarray:
@@ -99,7 +128,8 @@ def cmd_synthesize(args: argparse.Namespace) -> int:
     spec = load_spec(args.spec)
     log = (lambda s: print("  " + s, file=sys.stderr)) if args.verbose else None
     note = (lambda s: print("  " + s, file=sys.stderr, flush=True)) if args.optimize else None
-    res = synthesize(spec.lft, spec.eps, spec.ratio, optimize=args.optimize, alpha=spec.alpha, log=log, note=note)
+    res = synthesize(spec.lft, spec.eps, spec.ratio, optimize=args.optimize, alpha=spec.alpha, log=log, note=note,
+                     rate_measure=args.rate_measure, gap=True)
     print(format_synthesis(spec, res))
     mc = monte_carlo_check(spec.lft, res.gain, res.certificate, samples=args.check_samples, seed=0)
     if mc["worst_ratio"] is not None:
@@ -298,7 +328,12 @@ def register(sub: Any) -> None:
                        description="Synthesize a convergent-control gain certified over the spec's uncertainty set.")
     p.add_argument("spec", help="spec file (TOML)")
     p.add_argument("--output", "-o", help="write the result JSON here")
-    p.add_argument("--optimize", choices=("rate", "performance"), help="keep tightening this target")
+    p.add_argument("--optimize", choices=("rate", "performance"),
+                   help="rate: fastest certified rate at the spec's J ratio; performance: smallest certified "
+                   "J ratio at the spec's rate")
+    p.add_argument("--rate-measure", choices=("sigma", "rho"), default="sigma",
+                   help="rate the synthesis targets: sigma_max(I + A T) (per-cycle decrease, default) or the "
+                   "spectral radius (asymptotic rate); both are reported")
     p.add_argument("--plot", help="plot of the D-K history (.png/.pdf/.svg)")
     p.add_argument("--verbose", "-v", action="store_true", help="one line per D-K iteration on stderr")
     p.add_argument("--check-samples", type=int, default=2000,
