@@ -37,6 +37,7 @@ from robustgain.lft import UncertainLFT
 
 __all__ = [
     "ScenarioResult",
+    "dense_search_single_input",
     "scenario_deltas",
     "scenario_minmax",
     "rate_lower_bound",
@@ -473,3 +474,101 @@ def worst_plants(g: UncertainLFT, A: np.ndarray, deltas: np.ndarray, *, measure:
                     for p, b in zip(parts, s)]
             out.append(s.assemble(vals))
     return np.stack(out) if out else np.zeros((0, *deltas.shape[1:]), complex)
+
+
+# ----------------------------------------------------------------------------- exhaustive search, one input
+def dense_search_single_input(T: np.ndarray, bound: float, *, n_theta: int = 61, n_phi: int = 120,
+                              refine: int = 8) -> dict[str, Any]:
+    """Exhaustive scenario min-max for one actuator and two sensors (``m = 1, n = 2``).
+
+    ``J_n/J_opt`` depends only on the row space of ``A``: the direction
+    ``a = [cos(theta), sin(theta) e^(j phi)]`` (``theta`` in ``[0, pi/2]``, ``phi`` in
+    ``[0, 2 pi)``) covers every gain up to a complex scale ``c``, and for a fixed direction
+    ``min_c max_k |1 + c a T_k|`` is convex in ``c``. A grid over the direction (with the
+    ratio constraint checked on every sample), a vectorised pattern search over ``c``, then
+    local refinement (Nelder-Mead over the direction, SLSQP epigraph over ``c``) of the
+    ``refine`` best grid points. Independent of :func:`scenario_minmax` (no gradients in
+    ``A``); used to check it. Returns ``{"rate", "gain", "ratio", "directions"}``.
+    """
+    from scipy.optimize import minimize
+
+    T = np.asarray(T, complex)
+    K, n, m = T.shape
+    if (n, m) != (2, 1):
+        raise InputError(f"dense search: needs one actuator and two sensors, got T of shape {n} x {m}")
+    th, ph = np.meshgrid(np.linspace(0, np.pi / 2, n_theta), np.linspace(0, 2 * np.pi, n_phi, endpoint=False),
+                         indexing="ij")
+    a = np.stack([np.cos(th).ravel() + 0j, np.sin(th).ravel() * np.exp(1j * ph.ravel())], axis=1)  # (D, 2)
+
+    def ratios(av):  # (D, 2) -> (D,)
+        D = len(av)
+        A = av[:, None, None, :]  # (D, 1, 1, 2)
+        TT = np.broadcast_to(T[None], (D, K, 2, 1))
+        AA = np.broadcast_to(A, (D, K, 1, 2))
+        with np.errstate(all="ignore"):
+            P = np.eye(2) - TT @ (AA / (AA @ TT))
+            # range(T)-perp of a 2 x 1 T: the unit vector orthogonal to T
+            tn = TT[..., 0] / np.linalg.norm(TT[..., 0], axis=-1, keepdims=True)
+            nperp = np.stack([-np.conj(tn[..., 1]), np.conj(tn[..., 0])], axis=-1)
+            r = np.linalg.norm(np.einsum("dkij,dkj->dki", P, nperp), axis=-1) ** 2
+        return np.nan_to_num(r, nan=np.inf).max(axis=1)
+
+    q = ratios(a)
+    feas = q <= bound
+    if not np.any(feas):
+        return {"rate": math.inf, "gain": None, "ratio": float(q.min()), "directions": int(len(a))}
+    w = np.einsum("dj,kj->dk", a[feas], T[:, :, 0])  # (D', K): a T_k
+
+    def worst(c):  # c (D',) -> (D',)
+        return np.max(np.abs(1.0 + c[:, None] * w), axis=1)
+
+    c = -np.conj(w.mean(axis=1)) / np.mean(np.abs(w) ** 2, axis=1)
+    f = worst(c)
+    step = 0.5 * np.abs(c)
+    dirs = np.exp(1j * np.linspace(0, 2 * np.pi, 16, endpoint=False))
+    for _ in range(80):
+        cand = c[:, None] + step[:, None] * dirs[None, :]
+        fc = np.stack([worst(cand[:, i]) for i in range(len(dirs))], axis=1)
+        i = np.argmin(fc, axis=1)
+        better = fc[np.arange(len(c)), i] < f
+        c = np.where(better, cand[np.arange(len(c)), i], c)
+        f = np.where(better, fc[np.arange(len(c)), i], f)
+        step = np.where(better, step, 0.5 * step)
+
+    def inner(av):
+        wv = T[:, :, 0] @ av
+        c0 = -np.conj(wv.mean()) / np.mean(np.abs(wv) ** 2)
+        cons = {"type": "ineq", "fun": lambda z: z[2] - np.abs(1.0 + (z[0] + 1j * z[1]) * wv)}
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            z0 = np.array([c0.real, c0.imag, float(np.max(np.abs(1 + c0 * wv)))])
+            sol = minimize(lambda z: z[2], z0, constraints=[cons], method="SLSQP",
+                           options={"maxiter": 200, "ftol": 1e-12})
+        cc = sol.x[0] + 1j * sol.x[1]
+        return float(np.max(np.abs(1.0 + cc * wv))), cc
+
+    def outer(x):
+        av = np.array([math.cos(x[0]), math.sin(x[0]) * np.exp(1j * x[1])])
+        if ratios(av[None])[0] > bound:
+            return 10.0
+        return inner(av)[0]
+
+    idx = np.flatnonzero(feas)
+    best = {"rate": math.inf}
+    for j in np.argsort(f)[:refine]:
+        x0 = np.array([th.ravel()[idx[j]], ph.ravel()[idx[j]]])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sol = minimize(outer, x0, method="Nelder-Mead",
+                           options={"xatol": 1e-7, "fatol": 1e-10, "maxiter": 400,
+                                    "initial_simplex": [x0, x0 + [0.5 * np.pi / (n_theta - 1), 0],
+                                                        x0 + [0, np.pi / n_phi]]})
+        av = np.array([math.cos(sol.x[0]), math.sin(sol.x[0]) * np.exp(1j * sol.x[1])])
+        if ratios(av[None])[0] <= bound:
+            r, cc = inner(av)
+            r = min(r, float(f[j])) if np.allclose(av, a[idx[j]]) else r
+            if r < best["rate"]:
+                best = {"rate": r, "gain": (cc * av)[None, :], "ratio": float(ratios(av[None])[0])}
+    best["grid_rate"] = float(f.min())
+    best["directions"] = int(len(a))
+    return best
