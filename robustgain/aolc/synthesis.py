@@ -637,7 +637,7 @@ def _refine(gs: UncertainLFT, A: np.ndarray, rate_lfts: list[UncertainLFT], perf
 
 def _certify(g: UncertainLFT, gs: UncertainLFT, scale: float, A_s: np.ndarray, eps: float, ratio: float,
              measure: str, alpha: float | None, ref_rate: float, ref_ratio: float, max_boxes: int,
-             budget: float | None) -> tuple[GainCertificate, dict[str, Any]]:
+             budget: float | None, rate_bb: bool = True) -> tuple[GainCertificate, dict[str, Any]]:
     """Whole-box certificate, then branch and bound on the real parameters where it is conservative."""
     from robustgain.aolc.analysis import ScaleCertificate, certified_scale
     from robustgain.aolc.subbox import certify_subboxes, rho_rate_block
@@ -651,8 +651,8 @@ def _certify(g: UncertainLFT, gs: UncertainLFT, scale: float, A_s: np.ndarray, e
         info["rho_whole_box"] = rho.value
     if not (multi and cert.rate.verified and math.isfinite(cert.convergence_rate)):
         return cert, info
-    rate_bb = certify_subboxes(gs, A_s, "rate", reference=ref_rate, max_boxes=max_boxes, whole=None,
-                               time_budget=budget)
+    rate_bb = certify_subboxes(gs, A_s, "rate", reference=ref_rate, max_boxes=max_boxes if rate_bb else 1,
+                               whole=None, time_budget=budget)
     perf_bb = certify_subboxes(gs, A_s, "performance", reference=math.sqrt(max(ref_ratio, 1.0)),
                                target=math.sqrt(ratio), max_boxes=max_boxes, time_budget=budget)
     info["subboxes"] = {"rate": rate_bb.to_dict(), "performance": perf_bb.to_dict()}
@@ -709,7 +709,8 @@ def _scenario_synthesis(g, gs, scale, eps, ratio, optimize, measure, alpha, hist
     seeds = [A for _, A in _starts(gs, eps)] + list(extra_gains)
     t0 = time.perf_counter()
     des = _scenario_design(gs, bound, mode, measure, deltas, how, seeds, starts, seed)
-    best_sampled = des.scenario.rate if mode == "rate" else des.scenario.ratio
+    first = des.scenario  # the scenario min-max at the spec's own target (the yardstick)
+    best_sampled = first.rate if mode == "rate" else first.ratio
     if note:
         note(f"scenario min-max over {len(des.deltas)} plants ({des.how}): worst {'rate' if mode == 'rate' else 'ratio'}"
              f" {best_sampled:.5g} ({time.perf_counter() - t0:.2f} s)")
@@ -717,14 +718,17 @@ def _scenario_synthesis(g, gs, scale, eps, ratio, optimize, measure, alpha, hist
     cert, info = None, {}
     if not full:
         lower = rate_lower_bound(gs.upper(des.deltas))["value"] if measure == "sigma" and mode == "rate" else None
-        return A_s, None, _gap_dict(des, mode, bound, lower, info), des.deltas
+        return A_s, None, _gap_dict(des, first, mode, bound, lower, info), des.deltas
     # the ratio certificate: back the sampled target off until the certificate meets it
     cur_bound = bound
     for attempt in range(4):
         cert, info = _certify(g, gs, scale, A_s, eps, ratio, measure, alpha, des.sampled_rate, des.sampled_ratio,
-                              max_boxes, budget)
+                              max_boxes, budget, rate_bb=mode != "rate")
         over = (cert.performance_ratio - ratio) if mode == "rate" else (cert.convergence_rate - eps)
         if not (math.isfinite(over) and over > 0) or attempt == 3:
+            if mode == "rate":  # now the rate, by branch and bound where the box has several parameters
+                cert, info = _certify(g, gs, scale, A_s, eps, ratio, measure, alpha, des.sampled_rate,
+                                      des.sampled_ratio, max_boxes, budget)
             break
         cur_bound = cur_bound - 1.2 * over - 1e-4 * bound
         if note:
@@ -759,23 +763,25 @@ def _scenario_synthesis(g, gs, scale, eps, ratio, optimize, measure, alpha, hist
     lower = None
     if measure == "sigma" and mode == "rate":
         lower = rate_lower_bound(gs.upper(des.deltas))["value"]
-    return A_s, cert, _gap_dict(des, mode, bound, lower, info), des.deltas
+    return A_s, cert, _gap_dict(des, first, mode, bound, lower, info), des.deltas
 
 
-def _gap_dict(des: _Design, mode: str, bound: float, lower: float | None, info: dict[str, Any]) -> dict[str, Any]:
+def _gap_dict(des: _Design, first: Any, mode: str, bound: float, lower: float | None,
+              info: dict[str, Any]) -> dict[str, Any]:
     """The scenario part of the optimality gap (the gain's own numbers are added by :func:`_finish_gap`)."""
-    best = des.scenario.rate if mode == "rate" else des.scenario.ratio
+    best = first.rate if mode == "rate" else first.ratio
     return {
         "samples": int(len(des.deltas)),
         "samples_how": des.how,
-        "rate_measure": des.scenario.measure,
+        "rate_measure": first.measure,
         "optimize": mode,
         "scenario_best": best,
         "scenario_best_is": ("best worst-case rate over the samples of any gain with J_n/J_opt <= "
                              f"{bound:g} on them" if mode == "rate" else
                              f"best worst-case J_n/J_opt over the samples of any gain with rate <= {bound:g}")
         + " (an estimate: the problem is not convex; best of the local runs)",
-        "scenario_feasible": des.scenario.feasible,
+        "scenario_feasible": first.feasible,
+        "scenario_starts": first.starts,
         "rate_lower_bound": lower,
         "rate_lower_bound_is": None if lower is None else
         "any gain, J ratio ignored: convex in A, dual bound re-checked in numpy (an honest lower bound)",
@@ -920,7 +926,7 @@ def synthesize(
         full = optimize is not None or A is None or not obj < 1.0
         A_sc, cert_sc, opt, deltas = _scenario_synthesis(
             g, gs, scale, eps, ratio, optimize, rate_measure, alpha, history, log, note, samples, seed,
-            max_boxes, scenario_starts, dk_gain, None, full=full)
+            max_boxes, scenario_starts, dk_gain, 20.0, full=full)
         extra["optimality"] = opt
         if full and (optimize is not None or A is None or cert_sc.meets(eps, ratio)):
             A, cert = A_sc, cert_sc
