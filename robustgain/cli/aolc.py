@@ -61,7 +61,9 @@ def format_synthesis(spec: Any, res: Any) -> str:
     opt = res.extra.get("optimality") if res.extra else None
     if opt:
         lines.extend(format_optimality(opt))
-    lines.append(f"  spec met: {'yes' if res.spec_met else 'NO'}   (D-K: {iters} A-steps over {starts} start(s), "
+    how = (f"scenario min-max, certification, {iters} refinement step(s)" if res.optimize
+           else f"D-K: {iters} A-steps over {starts} start(s)")
+    lines.append(f"  spec met: {'yes' if res.spec_met else 'NO'}   ({how}, "
                  f"{res.timings['synthesis']:.2f} s; certification {res.timings['analysis']:.2f} s)")
     return "\n".join(lines)
 
