@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from robustgain.aolc import analyze, synthesize
-from robustgain.aolc.blocks import nominal_gain
+from robustgain.aolc.blocks import nominal_gain, performance_block
 from robustgain.aolc.scenario import (
     _ratio_and_grad,
     _rho_and_grad,
@@ -91,6 +91,8 @@ def test_polish_leaves_the_certified_ratio_unchanged(feedpump):
     T = g.upper(g.sample_deltas(np.random.default_rng(0), 200))
     np.testing.assert_allclose(sampled_ratios(A2, T), sampled_ratios(A, T), rtol=1e-9)
     assert after.performance_ratio == pytest.approx(before.performance_ratio, rel=2e-5)
+    # the exact performance block holds (A G22)^-1 A only, so it is the same matrix: the same certificate
+    np.testing.assert_allclose(performance_block(g, A2).M1, performance_block(g, A).M1, atol=1e-8)
 
 
 def test_subbox_lft_is_the_restriction(feedpump):
