@@ -269,26 +269,6 @@ def test_kappa_components_against_dense_grid(spec, robust):
     assert k["kappa"] ** 2 >= worst_ratio(Ts, A).max()  # Eq. 11: J_n < kappa^2 J_opt
 
 
-def test_tighten_keeps_the_better_certificate(monkeypatch):
-    # D-K may report mu < 1 at a target that the cold re-certification does not confirm; such a gain
-    # (certified rate 0.76, worse than the current 0.75) must not replace the current one, and the
-    # unconfirmed target must not be reported as met (was: A replaced, met eps = target = 0.6375)
-    import robustgain.aolc.synthesis as syn
-
-    class Cert:
-        def __init__(self, rate):
-            self.convergence_rate, self.performance_ratio = rate, 1.1
-
-        def meets(self, eps, ratio):
-            return self.convergence_rate <= eps and self.performance_ratio <= ratio
-
-    A0, A_bad = np.ones((1, 2)), 2 * np.ones((1, 2))
-    monkeypatch.setattr(syn, "analyze", lambda g, A, **kw: Cert(0.75 if A is A0 else 0.76))
-    monkeypatch.setattr(syn, "_dk", lambda *a, **kw: (A_bad, 0.5))
-    A, met_eps, met_ratio = syn._tighten(None, A0, 0.9, 1.25, "rate", 25, [], None)
-    assert A is A0 and met_eps == 0.75 and met_ratio == 1.25
-
-
 @pytest.mark.parametrize("field", ["convergence_rate", "performance_ratio"])
 def test_certificate_violation_is_detected(spec, robust, field):
     # a bound 1 % below the sampled worst case must be reported as a BUG by both checkers

@@ -82,7 +82,7 @@ def test_polish_leaves_the_certified_ratio_unchanged(feedpump):
     A = scenario_minmax(g.upper(d), 1.4, starts=3).gain
     before = analyze(g, A, rtol=1e-5, witness=False)
     history = []
-    A2, value = _refine(g, A, [g], [g], math.sqrt(1.4), history, polish_only=True, steps=3)
+    A2, _value = _refine(g, A, [g], [g], math.sqrt(1.4), history, polish_only=True, steps=3)
     after = analyze(g, A2, rtol=1e-5, witness=False)
     assert after.convergence_rate <= before.convergence_rate * (1 + 1e-4)
     # A2 = C A: same row space, so the same J_n/J_opt on every plant and the same certificate

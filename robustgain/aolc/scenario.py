@@ -38,11 +38,11 @@ from robustgain.lft import UncertainLFT
 __all__ = [
     "ScenarioResult",
     "dense_search_single_input",
-    "scenario_deltas",
-    "scenario_minmax",
     "rate_lower_bound",
     "sampled_rates",
     "sampled_ratios",
+    "scenario_deltas",
+    "scenario_minmax",
     "worst_plants",
 ]
 
@@ -516,7 +516,7 @@ def dense_search_single_input(T: np.ndarray, bound: float, *, n_theta: int = 61,
     q = ratios(a)
     feas = q <= bound
     if not np.any(feas):
-        return {"rate": math.inf, "gain": None, "ratio": float(q.min()), "directions": int(len(a))}
+        return {"rate": math.inf, "gain": None, "ratio": float(q.min()), "directions": len(a)}
     w = np.einsum("dj,kj->dk", a[feas], T[:, :, 0])  # (D', K): a T_k
 
     def worst(c):  # c (D',) -> (D',)
@@ -561,8 +561,8 @@ def dense_search_single_input(T: np.ndarray, bound: float, *, n_theta: int = 61,
             warnings.simplefilter("ignore")
             sol = minimize(outer, x0, method="Nelder-Mead",
                            options={"xatol": 1e-7, "fatol": 1e-10, "maxiter": 400,
-                                    "initial_simplex": [x0, x0 + [0.5 * np.pi / (n_theta - 1), 0],
-                                                        x0 + [0, np.pi / n_phi]]})
+                                    "initial_simplex": np.array([x0, x0 + np.array([0.5 * np.pi / (n_theta - 1), 0]),
+                                                                 x0 + np.array([0, np.pi / n_phi])])})
         av = np.array([math.cos(sol.x[0]), math.sin(sol.x[0]) * np.exp(1j * sol.x[1])])
         if ratios(av[None])[0] <= bound:
             r, cc = inner(av)
@@ -570,5 +570,5 @@ def dense_search_single_input(T: np.ndarray, bound: float, *, n_theta: int = 61,
             if r < best["rate"]:
                 best = {"rate": r, "gain": (cc * av)[None, :], "ratio": float(ratios(av[None])[0])}
     best["grid_rate"] = float(f.min())
-    best["directions"] = int(len(a))
+    best["directions"] = len(a)
     return best

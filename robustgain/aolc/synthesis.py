@@ -465,36 +465,6 @@ def _dk(g, eps, ratio, starts, max_iter, history, log, max_fails=5, alpha=None):
     return best_A, best_obj
 
 
-def _tighten(g, A, eps, ratio, optimize, max_iter, history, log, note=None, alpha=None):
-    """Bisect the target (rate or ratio) downwards while D-K still certifies it from the current gain."""
-    cur = analyze(g, A, eps=eps, ratio=ratio, witness=False)
-    hi = cur.convergence_rate if optimize == "rate" else cur.performance_ratio
-    lo = 0.0 if optimize == "rate" else 1.0
-    met_eps, met_ratio = (hi, ratio) if optimize == "rate" else (eps, hi)
-    for _ in range(12):
-        if hi - lo <= 2e-3 * hi:
-            break
-        target = 0.5 * (lo + hi) if hi - lo < 0.2 * hi else hi * 0.85 if optimize == "rate" else (
-            1.0 + 0.85 * (hi - 1.0))
-        e_t, r_t = (target, ratio) if optimize == "rate" else (eps, target)
-        A2, obj2 = _dk(g, e_t, r_t, [("tighten", A)], max(8, max_iter // 3), history, log, max_fails=3,
-                       alpha=alpha)
-        if A2 is not None and obj2 < 1.0:
-            c2 = analyze(g, A2, eps=e_t, ratio=r_t, witness=False)
-            value = c2.convergence_rate if optimize == "rate" else c2.performance_ratio
-            if c2.meets(eps, ratio) and value < hi:  # only a gain whose certificate is better replaces A
-                A, hi = A2, value
-                met_eps, met_ratio = (hi, ratio) if optimize == "rate" else (eps, hi)
-                if value <= target:
-                    if note:
-                        note(f"--optimize {optimize}: {target:.4g} certified (best so far {hi:.4g})")
-                    continue
-        if note:
-            note(f"--optimize {optimize}: {target:.4g} not certified (best so far {hi:.4g})")
-        lo = target
-    return A, met_eps, met_ratio
-
-
 # ----------------------------------------------------------------------------- scenario route
 @dataclass
 class _Design:
@@ -712,8 +682,9 @@ def _scenario_synthesis(g, gs, scale, eps, ratio, optimize, measure, alpha, hist
     first = des.scenario  # the scenario min-max at the spec's own target (the yardstick)
     best_sampled = first.rate if mode == "rate" else first.ratio
     if note:
-        note(f"scenario min-max over {len(des.deltas)} plants ({des.how}): worst {'rate' if mode == 'rate' else 'ratio'}"
-             f" {best_sampled:.5g} ({time.perf_counter() - t0:.2f} s)")
+        what = "rate" if mode == "rate" else "ratio"
+        note(f"scenario min-max over {len(des.deltas)} plants ({des.how}): worst {what} {best_sampled:.5g} "
+             f"({time.perf_counter() - t0:.2f} s)")
     A_s = des.A
     cert, info = None, {}
     if not full:
@@ -752,7 +723,7 @@ def _scenario_synthesis(g, gs, scale, eps, ratio, optimize, measure, alpha, hist
                 else [gs]
 
         r_l = lfts("rate")
-        A_p, v_p = _refine(gs, A_s, r_l, [gs], math.sqrt(ratio), history, polish_only=True, log=log)
+        A_p, _v_p = _refine(gs, A_s, r_l, [gs], math.sqrt(ratio), history, polish_only=True, log=log)
         A_f, v_f = _refine(gs, A_p, r_l, lfts("performance"), math.sqrt(min(ratio, cert.performance_ratio) if
                            not parts else ratio), history, polish_only=False, log=log)
         if v_f < cert.convergence_rate * (1 - 1e-5):
@@ -771,7 +742,7 @@ def _gap_dict(des: _Design, first: Any, mode: str, bound: float, lower: float | 
     """The scenario part of the optimality gap (the gain's own numbers are added by :func:`_finish_gap`)."""
     best = first.rate if mode == "rate" else first.ratio
     return {
-        "samples": int(len(des.deltas)),
+        "samples": len(des.deltas),
         "samples_how": des.how,
         "rate_measure": first.measure,
         "optimize": mode,
