@@ -90,7 +90,8 @@ def scenario_deltas(g: UncertainLFT, *, random: int = 200, grid: int | None = No
     if random > 0:
         parts.append(g.sample_deltas(np.random.default_rng(seed), random))
     deltas = np.concatenate(parts)
-    return deltas, f"box centre, {ncorner} corners, {random} random plants (seed {seed})"
+    corners = f"{ncorner} corners, " if ncorner else ""
+    return deltas, f"box centre, {corners}{random} random plants (seed {seed})"
 
 
 # ----------------------------------------------------------------------------- measures and gradients
