@@ -654,9 +654,14 @@ def _certify(g: UncertainLFT, gs: UncertainLFT, scale: float, A_s: np.ndarray, e
     return cert, info
 
 
-def _verdict(target: float, lower: float | None, scenario: float, certified: float, met: bool) -> str:
+def _verdict(target: float, lower: float | None, scenario: float, certified: float, met: bool,
+             constraint: tuple[str, float, float] | None = None) -> str:
     if met:
         return "met"
+    if constraint is not None:
+        what, bound, found = constraint
+        return (f"out of reach on the samples (estimate: no gain found with {what} <= {bound:g} on them; "
+                f"the least found is {found:.4g})")
     if lower is not None and lower > target:
         return "out of reach (proved: the dual bound on the samples is above the target)"
     if scenario > target * (1 + 1e-6):
@@ -740,7 +745,8 @@ def _scenario_synthesis(g, gs, scale, eps, ratio, optimize, measure, alpha, hist
 def _gap_dict(des: _Design, first: Any, mode: str, bound: float, lower: float | None,
               info: dict[str, Any]) -> dict[str, Any]:
     """The scenario part of the optimality gap (the gain's own numbers are added by :func:`_finish_gap`)."""
-    best = first.rate if mode == "rate" else first.ratio
+    best = (first.rate if mode == "rate" else first.ratio) if first.feasible else math.inf
+    other = first.ratio if mode == "rate" else first.rate  # the constrained quantity, when infeasible
     return {
         "samples": len(des.deltas),
         "samples_how": des.how,
@@ -752,6 +758,7 @@ def _gap_dict(des: _Design, first: Any, mode: str, bound: float, lower: float | 
                              f"best worst-case J_n/J_opt over the samples of any gain with rate <= {bound:g}")
         + " (an estimate: the problem is not convex; best of the local runs)",
         "scenario_feasible": first.feasible,
+        "scenario_constraint_best": None if first.feasible else other,
         "scenario_starts": first.starts,
         "rate_lower_bound": lower,
         "rate_lower_bound_is": None if lower is None else
@@ -779,7 +786,11 @@ def _finish_gap(opt: dict[str, Any], gs: UncertainLFT, A_s: np.ndarray, deltas: 
     opt["gap"] = certified - opt["scenario_best"]
     met = bool(rate_c <= eps and cert.performance_ratio <= ratio and cert.verified)
     target = eps if mode == "rate" else ratio
-    opt["verdict"] = _verdict(target, opt["rate_lower_bound"], opt["scenario_best"], certified, met)
+    constraint = None
+    if not opt["scenario_feasible"]:
+        constraint = ("J_n/J_opt", ratio, opt["scenario_constraint_best"]) if mode == "rate" else (
+            "rate", eps, opt["scenario_constraint_best"])
+    opt["verdict"] = _verdict(target, opt["rate_lower_bound"], opt["scenario_best"], certified, met, constraint)
     return opt
 
 

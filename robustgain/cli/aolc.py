@@ -79,7 +79,7 @@ def format_optimality(opt: dict[str, Any]) -> list[str]:
         f"{_fmt(opt['sampled_worst_rho']):>12}{_fmt(opt['sampled_worst_ratio']):>12}",
         f"    best sampled worst {'rate' if opt['optimize'] == 'rate' else 'J_n/J_opt'} of any gain "
         f"(scenario min-max, {opt['rate_measure'] if opt['optimize'] == 'rate' else 'ratio'}; an estimate): "
-        f"{_fmt(opt['scenario_best'])}",
+        f"{_fmt(opt['scenario_best']) if math.isfinite(opt['scenario_best']) else 'none feasible'}",
     ]
     if opt.get("rate_lower_bound") is not None:
         lines.append(f"    lower bound, rate alone over the samples (convex, J ratio ignored): "
