@@ -176,3 +176,16 @@ def test_cli_reports_the_gap(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:  # argparse: one line and status 2
         main(["synthesize", "examples/two_mass.toml", "--rate-measure", "nope"])
     assert exc.value.code == 2
+
+
+def test_ratio_below_what_any_sampled_gain_reaches_is_out_of_reach(two_mass):
+    # the dense search over every row space finds no gain with J_n/J_opt <= 1.2 on the k1 grid (the least
+    # is about 1.233); the synthesis must say so rather than report a (huge) rate
+    g, _ = _normalised(two_mass.lft)
+    d, _ = scenario_deltas(g)
+    assert math.isinf(dense_search_single_input(g.upper(d), 1.2, n_theta=21, n_phi=40, refine=1)["rate"])
+    res = synthesize(two_mass.lft, 0.9, 1.2, optimize="rate")
+    gap = res.extra["optimality"]
+    assert not res.spec_met and math.isinf(gap["scenario_best"])
+    assert gap["verdict"].startswith("out of reach") and "J_n/J_opt <= 1.2" in gap["verdict"]
+    assert 1.2 < gap["scenario_constraint_best"] < 1.25
