@@ -189,3 +189,17 @@ def test_ratio_below_what_any_sampled_gain_reaches_is_out_of_reach(two_mass):
     assert not res.spec_met and math.isinf(gap["scenario_best"])
     assert gap["verdict"].startswith("out of reach") and "J_n/J_opt <= 1.2" in gap["verdict"]
     assert 1.2 < gap["scenario_constraint_best"] < 1.25
+
+
+def test_a_step_with_the_ratio_as_hard_constraint(feedpump):
+    # from a scenario gain at J ratio 1.35, D-K steps minimising the certified rate alone with the performance
+    # LMI held at gamma^2 = 1.4: the rate certificate drops, the ratio certificate stays within 1.4
+    g, _ = _normalised(feedpump.lft)
+    d, _ = scenario_deltas(g, random=60)
+    A = scenario_minmax(g.upper(d), 1.35, starts=3).gain
+    before = analyze(g, A, rtol=1e-4, witness=False)
+    A2, value = _refine(g, A, [g], [g], math.sqrt(1.4), [], polish_only=False, steps=2)
+    after = analyze(g, A2, rtol=1e-4, witness=False)
+    assert after.convergence_rate < before.convergence_rate
+    assert after.performance_ratio <= 1.4 * (1 + 2e-4)  # the A-step accepted it at 1.4 (search resolution)
+    assert value == pytest.approx(after.convergence_rate, rel=2e-4)

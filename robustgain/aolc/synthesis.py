@@ -712,9 +712,11 @@ def _scenario_synthesis(g, gs, scale, eps, ratio, optimize, measure, alpha, hist
                  f"sampled target {cur_bound:.5g}")
         des = _scenario_design(gs, cur_bound, mode, measure, des.deltas, des.how, [A_s], 3, seed, rounds=1)
         A_s = des.A
-    # refinement of the certified rate (rate mode, sigma)
+    # refinement of the certified rate (rate mode, sigma), unless the certificate already sits on the
+    # sampled worst case of the gain (within the search resolution): then no step can lower it much
+    r_now, _ = _worst_on(gs, A_s, des.deltas, measure)
     if mode == "rate" and measure == "sigma" and math.isfinite(cert.convergence_rate) and \
-            cert.performance_ratio <= ratio:
+            cert.performance_ratio <= ratio and cert.convergence_rate > r_now * (1 + 5e-4):
         from robustgain.aolc.subbox import sub_lft
 
         parts = cert.extra.get("subboxes") if cert.extra else None
