@@ -61,6 +61,8 @@ def format_synthesis(spec: Any, res: Any) -> str:
     opt = res.extra.get("optimality") if res.extra else None
     if opt:
         lines.extend(format_optimality(opt))
+        if not res.optimize and opt["certified_rate"] > 1.01 * opt["scenario_best"]:
+            lines.append("    (a faster gain may exist at this J ratio: --optimize rate searches for it)")
     how = (f"scenario min-max, certification, {iters} refinement step(s)" if res.optimize
            else f"D-K: {iters} A-steps over {starts} start(s)")
     lines.append(f"  spec met: {'yes' if res.spec_met else 'NO'}   ({how}, "
