@@ -13,6 +13,13 @@ Alternates
 
 Several starts are run (the nominal gain, damped versions of it, the gain of the
 box centre); the result is the best verified gain.
+
+``optimize="rate" | "performance"`` (and a D-K run that misses the spec) take the
+**scenario route** instead: the min-max over sampled plants (:mod:`robustgain.aolc.scenario`),
+adversarial plants, certification, the ratio-neutral polish ``A -> C A`` and D-K steps with
+the J ratio as a hard constraint, branch and bound over multi-parameter boxes
+(:mod:`robustgain.aolc.subbox`), and the optimality gap (``SynthesisResult.extra["optimality"]``).
+See docs/synthesis.md.
 """
 
 from __future__ import annotations
@@ -26,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from robustgain.aolc.analysis import GainCertificate, analyze
+from robustgain.aolc.analysis import GainCertificate, analyze, kappa_bound
 from robustgain.aolc.blocks import nominal_gain, performance_block, performance_block_alpha, rate_block
 from robustgain.errors import InfeasibleSpecError, InputError
 from robustgain.lft import UncertainLFT
@@ -76,6 +83,8 @@ class SynthesisResult:
     history : tuple of DKStep
     timings : dict
         Wall times, s: ``synthesis``, ``analysis``, ``total``.
+    extra : dict
+        ``"optimality"``: the optimality gap (docs/synthesis.md), when computed.
     """
 
     gain: np.ndarray
@@ -842,7 +851,7 @@ def synthesize(
         Run the D-K iteration on the seed's performance block ``S(G, W)`` with this finite
         ``alpha`` (Eq. 13a) instead of the exact ``alpha = infinity`` block. The reported
         certificate is always the exact one (valid for any gain); the seed's ``kappa`` bound
-        of Eq. 12 is reported next to it.
+        of Eq. 12 is reported next to it. The scenario route designs with the exact block.
     max_iter : int
         D-K iterations per start.
     starts : list of (name, gain), optional
@@ -916,8 +925,10 @@ def synthesize(
             A, cert = A_sc, cert_sc
     t_syn = time.perf_counter() - t0
     A = A_nom if A is None else A / scale
-    if cert is None or alpha is not None:
+    if cert is None:
         cert = analyze(g, A, eps=eps, ratio=ratio, alpha=alpha)  # mu reported at the requested targets
+    elif alpha is not None and cert.kappa is None:
+        cert = replace(cert, kappa=kappa_bound(g, A, alpha))  # keep the (branch-and-bound) certificate
     met_eps, met_ratio = eps, ratio
     if optimize == "rate" and cert.meets(1.0 - 1e-12, ratio):
         met_eps = cert.convergence_rate  # the best value the final certificate proves
