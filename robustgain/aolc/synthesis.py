@@ -679,7 +679,7 @@ def _verdict(target: float, lower: float | None, scenario: float, certified: flo
 
 
 def _scenario_synthesis(g, gs, scale, eps, ratio, optimize, measure, alpha, history, log, note, samples, seed,
-                        max_boxes, starts, extra_gains, budget, full=True):
+                        max_boxes, starts, extra_gains, budget, full=True, steps=6):
     """The scenario route: sampled min-max, adversarial plants, certification, refinement, branch and bound.
 
     ``full=False``: the scenario stage only (the optimality gap of another gain); ``cert`` is then None.
@@ -739,9 +739,10 @@ def _scenario_synthesis(g, gs, scale, eps, ratio, optimize, measure, alpha, hist
                 else [gs]
 
         r_l = lfts("rate")
-        A_p, _v_p = _refine(gs, A_s, r_l, [gs], math.sqrt(ratio), history, polish_only=True, log=log)
+        A_p, _v_p = _refine(gs, A_s, r_l, [gs], math.sqrt(ratio), history, polish_only=True, log=log,
+                            steps=steps)
         A_f, v_f = _refine(gs, A_p, r_l, lfts("performance"), math.sqrt(min(ratio, cert.performance_ratio) if
-                           not parts else ratio), history, polish_only=False, log=log)
+                           not parts else ratio), history, polish_only=False, log=log, steps=steps)
         if v_f < cert.convergence_rate * (1 - 1e-5):
             c2, info2 = _certify(g, gs, scale, A_f, eps, ratio, measure, alpha, *_worst_on(gs, A_f, des.deltas,
                                  measure), max_boxes, budget)
@@ -917,11 +918,17 @@ def synthesize(
     if optimize is not None or gap or A is None or not obj < 1.0:
         dk_gain = [] if A is None else [A]
         full = optimize is not None or A is None or not obj < 1.0
+        # a D-K run that missed the spec: the scenario route with a smaller budget (schedules call this per speed)
+        light = optimize is None
         A_sc, cert_sc, opt, deltas = _scenario_synthesis(
             g, gs, scale, eps, ratio, optimize, rate_measure, alpha, history, log, note, samples, seed,
-            max_boxes, scenario_starts, dk_gain, 20.0, full=full)
+            min(max_boxes, 12) if light else max_boxes, min(scenario_starts, 6) if light else scenario_starts,
+            dk_gain, 5.0 if light else 20.0, full=full, steps=2 if light else 6)
         extra["optimality"] = opt
-        if full and (optimize is not None or A is None or cert_sc.meets(eps, ratio)):
+        # without optimize the D-K gain missed the spec: the scenario gain replaces it when it meets the spec,
+        # or at least the J ratio with a finite certified rate (closer to the spec than a gain that misses both)
+        if full and (optimize is not None or A is None or cert_sc.meets(eps, ratio) or (
+                cert_sc.performance_ratio <= ratio and math.isfinite(cert_sc.convergence_rate))):
             A, cert = A_sc, cert_sc
     t_syn = time.perf_counter() - t0
     A = A_nom if A is None else A / scale
