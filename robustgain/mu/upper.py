@@ -33,6 +33,7 @@ import numpy as np
 
 from robustgain.errors import InputError
 from robustgain.files import complex_to_json
+from robustgain.mu._hessian import HessianLayout
 from robustgain.mu._newton import damped_newton_step
 from robustgain.mu.verified import prove_upper_bound
 from robustgain.threads import with_single_blas_thread
@@ -46,6 +47,9 @@ _MARGIN = 1e-13
 #: ``>= DFLOOR I`` in the current coordinates (``trace(D_R) = P`` there), every G block of
 #: spectral norm ``<= max(GFLOOR, GFACTOR * current)``
 DFLOOR, GFLOOR, GFACTOR = 0.5, 10.0, 10.0
+#: from this size of Delta on, the barrier derivatives are formed from small matrices (O(P^3) per
+#: evaluation) instead of one coefficient matrix per parameter (O(m P^3 + m^2 P^2))
+STRUCTURED_MIN_SIZE = 24
 
 
 # ----------------------------------------------------------------------------- scalings
@@ -563,6 +567,8 @@ class _NativeLMI:
             r = math.isqrt(len(idx))
             self.x0[idx[:r]] = 1.0
         self.newton_steps = 0
+        self.trust_active = False
+        self.layout = HessianLayout(s, self.d_index, self.g_index, _herm_basis, self.m)
 
     def _scalings(self, z: np.ndarray) -> Scalings:
         d, g = [], []
@@ -582,19 +588,35 @@ class _NativeLMI:
         t0 = time.perf_counter()
         P, m = self.P, self.m
         gmax = max(self.gfloor, self.gfactor * g_now)
-        FD = t * self.DR - np.matmul(np.matmul(Mt.conj().T, self.DL), Mt)
-        C = np.matmul(self.GB, Mt)
-        FG = -1j * (C - np.conj(np.swapaxes(C, -1, -2)))
-        Fb = np.concatenate([FD, FG, np.eye(P, dtype=complex)[None]])
-        Fb = 0.5 * (Fb + np.conj(np.swapaxes(Fb, -1, -2)))
-        Fflat = Fb.reshape(m, P * P)
+        structured = P >= STRUCTURED_MIN_SIZE
+        if structured:  # F(z) assembled from z, derivatives from small matrices (robustgain.mu._hessian)
+            layout = self.layout
+            MtH = Mt.conj().T
+
+            def assemble(zv: np.ndarray) -> np.ndarray:
+                sc = self._scalings(zv)
+                GM = sc.G_matrix() @ Mt
+                F = t * sc.D_right() - MtH @ (sc.D_left() @ Mt) - 1j * (GM - GM.conj().T)
+                F = 0.5 * (F + F.conj().T)
+                F[np.diag_indices(P)] += zv[-1]
+                return F
+        else:  # the coefficient matrices of every parameter, stacked: F(z) = z @ Fflat
+            FD = t * self.DR - np.matmul(np.matmul(Mt.conj().T, self.DL), Mt)
+            C = np.matmul(self.GB, Mt)
+            FG = -1j * (C - np.conj(np.swapaxes(C, -1, -2)))
+            Fb = np.concatenate([FD, FG, np.eye(P, dtype=complex)[None]])
+            Fb = 0.5 * (Fb + np.conj(np.swapaxes(Fb, -1, -2)))
+            Fflat = Fb.reshape(m, P * P)
+
+            def assemble(zv: np.ndarray) -> np.ndarray:
+                return (zv @ Fflat).reshape(P, P)
         z = self.x0.copy()
         if G0 is not None:
             for gi, rs, cs in zip(self.g_index, self.structure.row_slices(), self.structure.col_slices()):
                 if gi is not None:
                     z[gi] = _herm_coords(G0[rs, cs])
         z[-1] = 0.0
-        lam_min = float(np.linalg.eigvalsh((z @ Fflat).reshape(P, P))[0])
+        lam_min = float(np.linalg.eigvalsh(assemble(z))[0])
         z[-1] = max(0.0, -lam_min) + 0.1 * t + 1e-300
         lin_idx, lin_sign = self.lin_idx, self.lin_sign
         dfloor = self.dfloor
@@ -605,15 +627,18 @@ class _NativeLMI:
 
         def barrier(zv: np.ndarray):
             """Gradient and Hessian of ``-logdet`` of every constraint at ``zv``; None if infeasible."""
-            c, info = zpotrf((zv @ Fflat).reshape(P, P), lower=1, clean=0)
+            c, info = zpotrf(assemble(zv), lower=1, clean=0)
             if info != 0:
                 return None
             Finv, info = zpotrs(c, eye, lower=1)  # (zpotri is slow in threaded OpenBLAS)
             if info != 0:
                 return None
-            V = np.matmul(Finv, Fb).reshape(m, P * P)
-            grad = -V[:, diag].sum(axis=1).real
-            H = (V @ np.swapaxes(V.reshape(m, P, P), -1, -2).reshape(m, P * P).T).real
+            if structured:
+                grad, H = layout.derivatives(0.5 * (Finv + Finv.conj().T), Mt, t)
+            else:
+                V = np.matmul(Finv, Fb).reshape(m, P * P)
+                grad = -V[:, diag].sum(axis=1).real
+                H = (V @ np.swapaxes(V.reshape(m, P, P), -1, -2).reshape(m, P * P).T).real
             if len(lin_idx):
                 xs = lin_sign * zv[lin_idx] + lin_c
                 if not np.all(xs > 0):
@@ -664,7 +689,14 @@ class _NativeLMI:
             # long step, but no longer than the gap that is needed (s only decreases further)
             tau = min(tau * self.mu, max(2.0 * self.nu / target, 2.0 * tau))
         self.newton_steps = newton
-        return self._scalings(z), float(z[-1]), time.perf_counter() - t0
+        sc = self._scalings(z)
+        # was the trust region active at the solution (a D block at its floor, a G block at its bound)?
+        self.trust_active = (bool(len(self.lin_idx)) and bool(
+            np.any(lin_sign * z[lin_idx] + lin_c < 0.05 * np.where(self.lin_g, gmax, 1.0)))) or any(
+            float(np.linalg.eigvalsh(sign * np.einsum("bk,kij->bij", z[idx], E) + cst * np.eye(E.shape[1])).min())
+            < 0.05 * (gmax if kind_g else 1.0)
+            for (idx, E, sign, cst), kind_g in zip(fams, (k == "g" for *_, k in self.families)))
+        return sc, float(z[-1]), time.perf_counter() - t0
 
 
 _LMI_CACHE: dict[tuple[str, str], _ScalingLMI | _NativeLMI] = {}
@@ -830,7 +862,7 @@ def _iterate(M: np.ndarray, lmi: _ScalingLMI | _NativeLMI, start: Scalings, rtol
     best_value, best_cert = _estimate(M, best)
     history = [best_value]
     solves, solve_time, stalls = 0, 0.0, 0
-    converged, small = False, 0
+    converged, small, prev = False, 0, 0.0
     while solves < max_solves and 0 < best_value < math.inf:
         Mt, Gt = best.normalised(M)
         t = best_value**2
@@ -879,6 +911,13 @@ def _iterate(M: np.ndarray, lmi: _ScalingLMI | _NativeLMI, start: Scalings, rtol
                 break
             continue
         small = 0
+        # Dinkelbach converges superlinearly once the trust region is inactive: when the improvements
+        # shrink like r_{k+1} ~ r_k^2 / r_{k-1} and the predicted next one is below rtol, stop
+        if solver == "native" and not lmi.trust_active and prev and improvement < 1e-4 and (
+                improvement**2 / prev < 0.1 * rtol):
+            converged = True
+            break
+        prev = improvement
     return _Run(best, best_value, best_cert, history, solves, solve_time, converged)
 
 
