@@ -20,6 +20,7 @@ size ``r > 1``: ``r^2`` parameters for D and for G). The direct form ``V_k = W F
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,7 +48,7 @@ class HessianLayout:
     """Index bookkeeping of one block structure; :meth:`derivatives` evaluates at ``W``."""
 
     def __init__(self, s: BlockStructure, d_index: list[np.ndarray], g_index: list[np.ndarray | None],
-                 basis: callable, m: int) -> None:
+                 basis: Callable[[int], np.ndarray], m: int) -> None:
         self.structure = s
         self.m = m
         self.r_start = np.array([sl.start for sl in s.row_slices()])
@@ -121,7 +122,7 @@ class HessianLayout:
         H = np.zeros((m, m), complex)
         # identity-type x identity-type. D terms have X = Z (the same index set on both sides), so
         # tr(K1 K2) is a block sum of an elementwise product; size-one G terms are single entries
-        dd, gd, gg = self.id_d, self.id_g, len(self.id_g)
+        dd, gg = self.id_d, len(self.id_g)
         gidx = {"s": self.g_r, "n": self.g_c}
         if len(dd):
             acc = np.zeros((self.nb, self.nb), complex)
