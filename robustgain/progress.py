@@ -13,7 +13,7 @@ from typing import TypeVar
 
 from tqdm import tqdm
 
-__all__ = ["progress", "status"]
+__all__ = ["log_line", "progress", "status"]
 
 T = TypeVar("T")
 
@@ -62,3 +62,21 @@ def status(desc: str, *, enabled: bool | None = None) -> tqdm:
     if enabled is None:
         enabled = sys.stderr.isatty()
     return tqdm(total=None, desc=desc, disable=not enabled, file=sys.stderr, leave=False, dynamic_ncols=True)
+
+
+def log_line(message: str, *, enabled: bool | None = None) -> None:
+    """One line on standard error for a finished task, when no progress bar is shown.
+
+    Off a terminal (CI, ``nohup``, pipes) bars are silent; long runs then still say what they
+    finished, one line per task. ``enabled`` as in :func:`progress`, but inverted by default:
+    on when standard error is *not* a terminal. ``ROBUSTGAIN_PROGRESS=0`` silences it.
+
+    Examples
+    --------
+    >>> log_line("band 500-1500 rpm certified", enabled=False)
+    """
+    if os.environ.get("ROBUSTGAIN_PROGRESS") == "0" or enabled is False:
+        return
+    if enabled is None and sys.stderr.isatty():
+        return
+    print(f"robustgain: {message}", file=sys.stderr, flush=True)

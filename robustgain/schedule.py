@@ -72,6 +72,7 @@ import numpy as np
 
 from robustgain.errors import InputError
 from robustgain.files import atomic_write_json, atomic_write_text, complex_from_json, to_jsonable
+from robustgain.progress import log_line
 from robustgain.speedband import EXACT_BAND_MAX, exact_speed_block, method_settings
 from robustgain.threads import single_blas_thread
 
@@ -1107,6 +1108,26 @@ def run_band_schedule(
             else:
                 band_files[b] = (f, k, None)
                 futs[b] = runner.submit(band_certificate_task, path, shash, rad[i], rad[j], gain, band_order)
+        # written as soon as each is certified (in completion order), so an interrupted run keeps them
+        owner = {fut: b for b, fut in futs.items()}
+        for fut in cf.as_completed(owner):
+            b = owner[fut]
+            i, j = plan[b]
+            f, k, _ = band_files[b]
+            data = fut.result()
+            pr = probes[(i, j)]
+            result = {"gain": pr["gain"], "nominal_gain": data["nominal_gain"], "spec_met": pr["certified"],
+                      "method": pr["method"], "mu_rate": pr["mu_rate"], "mu_performance": pr["mu_performance"],
+                      "certificate": data["certificate"], "nominal": data["nominal"],
+                      "band_model": data["band_model"], "sampled": data["sampled"],
+                      "low_rad_s": rad[i], "high_rad_s": rad[j]}
+            d = BandEntry(speeds[i], speeds[j], unit, f.name, k, shash, result, data["timings"], _now()).to_dict()
+            atomic_write_json(f, d)
+            band_files[b] = (f, k, d)
+            cert = data["certificate"]
+            rate, ratio = _num(cert.get("convergence_rate")), _num(cert.get("performance_ratio"))
+            log_line(f"band {speeds[i]:g}-{speeds[j]:g} {unit}: certified rate {rate:.4g}, ratio {ratio:.4g}"
+                     f" -> {f.name}", enabled=show_progress)
         for b, (i, j) in enumerate(plan):
             if i == j:
                 d = point(i)
@@ -1114,19 +1135,7 @@ def run_band_schedule(
                               d["result"], d.get("timings", {}), d.get("computed_at", ""), d["_reused"])
             else:
                 f, k, d = band_files[b]
-                reused = d is not None
-                if d is None:
-                    data = futs[b].result()
-                    pr = probes[(i, j)]
-                    result = {"gain": pr["gain"], "nominal_gain": data["nominal_gain"], "spec_met": pr["certified"],
-                              "method": pr["method"], "mu_rate": pr["mu_rate"],
-                              "mu_performance": pr["mu_performance"],
-                              "certificate": data["certificate"], "nominal": data["nominal"],
-                              "band_model": data["band_model"], "sampled": data["sampled"],
-                              "low_rad_s": rad[i], "high_rad_s": rad[j]}
-                    d = BandEntry(speeds[i], speeds[j], unit, f.name, k, shash, result, data["timings"],
-                                  _now()).to_dict()
-                    atomic_write_json(f, d)
+                reused = b not in futs
                 e = BandEntry(float(d["low"]), float(d["high"]), unit, f.name, k, shash, d["result"],
                               d.get("timings", {}), d.get("computed_at", ""), reused)
             entries.append(e)
