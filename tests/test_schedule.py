@@ -338,3 +338,20 @@ def test_band_iter_closes_a_one_step_gap(tmp_path, capsys):
     cert = d["result"]["certificate"]
     assert cert["convergence_rate"] <= 0.95 and cert["performance_ratio"] <= 1.4
     assert d["result"]["sampled"]["robust"]["worst_contraction"] <= cert["convergence_rate"]
+
+
+def test_band_files_written_as_certified_and_logged_off_a_terminal(tmp_path, capsys):
+    # off a terminal (pytest captures stderr) each finished band certificate is one stderr line, and its
+    # file exists when the line is printed (written in completion order, not at the end)
+    seen = []
+
+    def on_entry(e):
+        seen.append(sorted(p.name for p in tmp_path.glob("band_*.json")))
+
+    sched = run_band_schedule(SPEC, parse_speeds(BAND_GRID), tmp_path, workers=1, show_progress=None,
+                              on_entry=on_entry)
+    err = capsys.readouterr().err
+    bands = [e for e in sched.entries if e.low != e.high]
+    assert bands and err.count("robustgain: band ") == len(bands)
+    assert all(f"-> {e.file}" in err for e in bands)
+    assert seen[0] == sorted(e.file for e in bands)  # all band files exist before the first entry is reported
