@@ -753,8 +753,8 @@ def _polish(M: np.ndarray, run: _Run, balanced: Scalings, rtol: float, max_solve
     converged = run.converged
     Mb, _ = balanced.normalised(M)
     for _ in range(max_solves):
-        # the current best scaling expressed in the balanced coordinates (the start does not matter
-        # to an interior-point method; only the data do)
+        # the Dinkelbach step at t = best^2, posed in the balanced coordinates (an interior-point
+        # method needs no starting point, so the ill-conditioned current coordinates are not used)
         inner, sv, st = lmi.solve(Mb / best_value, 1.0, solver="CLARABEL")
         solves += 1
         solve_time += st
