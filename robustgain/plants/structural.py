@@ -345,7 +345,7 @@ class StructuralModel:
         lam = np.linalg.eigvals(A)
         return np.sort(lam.imag[lam.imag > 1e-9])
 
-    def critical_speeds(self, low: float, high: float, *, points: int = 401) -> np.ndarray:
+    def critical_speeds(self, low: float, high: float, *, points: int = 201) -> np.ndarray:
         """Synchronous critical speeds in ``[low, high]`` (rad/s): the speeds where a whirl frequency
         (:meth:`whirl_frequencies`, nominal parameters) crosses the 1x line, located by bisection."""
         grid = np.linspace(low, high, points)
@@ -355,7 +355,7 @@ class StructuralModel:
         for j in range(k):
             for i in np.nonzero(np.sign(f[:-1, j]) != np.sign(f[1:, j]))[0]:
                 a, b = grid[i], grid[i + 1]
-                for _ in range(50):
+                for _ in range(40):
                     c = 0.5 * (a + b)
                     if np.sign(self.whirl_frequencies(c)[j] - c) == np.sign(f[i, j]):
                         a = c
