@@ -42,9 +42,9 @@ def test_deviation_convention_nominal_is_the_given_matrices():
     Kb, Cb = np.diag([1e6, 1e6, 0, 0]), np.diag([200.0, 200.0, 0, 0])
     m = structural_from_nominal(M, C, K, np.eye(4)[:, :2], np.eye(4), gyro=G,
                                 deviations=[Deviation(ki, {"stiffness": Kb, "damping": Cb})])
-    M0, C0, K0 = m.matrices()
+    _M0, C0, K0 = m.matrices()
     assert np.array_equal(C0, C) and np.array_equal(K0, K)  # no subtraction by the user
-    M1, C1, K1 = m.matrices({"ki": 0.9})
+    _M1, C1, K1 = m.matrices({"ki": 0.9})
     assert np.allclose(K1, K - 0.1 * Kb) and np.allclose(C1, C - 0.1 * Cb)
     # one parameter in two matrices is one real block of the rank of dK + j w dC (2), exact
     g = point_lft(m, 500.0)
@@ -87,7 +87,7 @@ def test_speed_table_interpolates_and_refuses_outside():
 
 
 def _speed_model():
-    M, C, K, G = _rigid_rotor()
+    M, _C, K, G = _rigid_rotor()
     D = np.diag([1.0, 1.0, 0, 0])
     kt = SpeedTable("amb.k", [200.0, 600.0, 1000.0], [8e5, 1.0e6, 1.3e6])
     ct = SpeedTable("amb.c", [200.0, 1000.0], [300.0, 150.0])
@@ -103,7 +103,7 @@ def test_coefficients_are_taken_at_the_speed_never_the_design_speed():
     with pytest.raises(InputError, match="give the speed"):
         m.matrices()
     for w in (250.0, 600.0, 950.0):
-        M, C, K = m.matrices({"g": 1.1}, speed=w)
+        _M, C, K = m.matrices({"g": 1.1}, speed=w)
         k = np.interp(w, [200, 600, 1000], [8e5, 1.0e6, 1.3e6])
         c = np.interp(w, [200, 1000], [300, 150])
         assert K[0, 0] == pytest.approx(1.1 * k) and C[1, 1] == pytest.approx(c)
