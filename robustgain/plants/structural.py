@@ -427,6 +427,9 @@ class StructuralModel:
                 continue
             flo, fhi = t.table.range_over(low, high)
             p = t.parameter
+            if fhi - flo <= 1e-12 * max(abs(flo), abs(fhi), 1e-300):  # constant on the band: no new parameter
+                terms.append(UncertainTerm(p, t.matrix, flo * t.direction))
+                continue
             corners = [a * b for a in (p.lo, p.hi) for b in (flo, fhi)]
             name = f"{p.name}*{t.table.name}@band"
             nominal = p.nominal * t.table(0.5 * (low + high))
