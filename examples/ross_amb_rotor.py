@@ -4,7 +4,7 @@ A 1 m steel shaft (50 mm, 20 Timoshenko elements with shear, rotary inertia and
 gyroscopic terms), three disks and two magnetic bearings (ROSS
 ``MagneticBearingElement``, PD control: stiffness and damping depend on the
 frequency through the controller's derivative filter; tabulated over 200..1600 rad/s).
-Its forward conical mode crosses the 1x line near 6 300 rpm, inside the operating
+Its second pair of whirl modes (conical) crosses the 1x line at 6 060 and 6 288 rpm, inside the operating
 range 4 000-12 000 rpm of the spec.
 
 Run from the repository root (needs ``pip install robustgain[ross]``)::
