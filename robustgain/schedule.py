@@ -727,7 +727,7 @@ def _prepare(spec_path: str | Path, out: str | Path, unit: str, workers: int,
     path = str(Path(spec_path).resolve())
     spec = load_spec(path)
     if spec.model is None:
-        raise InputError(f"{spec_path}: a schedule needs a lumped, beam, structural or ross plant "
+        raise InputError(f"{spec_path}: a schedule needs a lumped or beam plant, or a structural or ross one "
                          "(re-evaluated at each speed)")
     n2 = 2 * spec.model.n_dof
     if band_order is not None and (isinstance(band_order, bool) or not isinstance(band_order, int)

@@ -7,7 +7,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from robustgain.aolc.spec import load_spec
+from robustgain.aolc.spec import PLANAR_NOTE, RANDOM_X0_NOTE, ModelNote, load_spec
 from robustgain.cli import main
 
 GOOD = textwrap.dedent('''
@@ -185,6 +185,33 @@ def test_state_space_and_influence_kinds(tmp_path):
     s2 = load_spec(_write(tmp_path, text2, "infl.toml"))
     assert str(s2.lft.structure) == "c1 c1"
     np.testing.assert_allclose(s2.lft.nominal, T, rtol=1e-12)
+    assert RANDOM_X0_NOTE in s2.notes and s2.uncontrolled_vibration() is None  # compare will say random X0
+
+    # unbalance of a state-space plant: a unit force on m1, the input column M^-1 e1 of the velocity rows
+    b_u = np.concatenate([np.zeros(2), Mi @ np.array([1.0, 0.0])])
+    s3 = load_spec(_write(tmp_path, text.replace("[plant.terms.k1]", f"unbalance = {list(map(float, b_u))}\n"
+                                                 "[plant.terms.k1]"), "ss_unb.toml"))
+    X0_true = m.with_inputs(np.array([[1.0], [0.0]])).influence(1.2)[:, 0]
+    np.testing.assert_allclose(s3.uncontrolled_vibration(), X0_true, rtol=1e-10)
+    deltas = s3.lft.sample_deltas(np.random.default_rng(0), 5)
+    for d, x in zip(deltas, s3.uncontrolled_vibration(deltas)):
+        k1 = s3.lft.parameter_values(d[None])["k1"][0]
+        np.testing.assert_allclose(x, m.with_inputs(np.array([[1.0], [0.0]])).influence(1.2, {"k1": k1})[:, 0],
+                                   rtol=1e-9)
+    assert RANDOM_X0_NOTE not in s3.notes
+
+    # a measured baseline X0 of an influence plant is X0 for every plant of the set
+    s4 = load_spec(_write(tmp_path, text2.replace("element_radius = 0.05",
+                                                  "element_radius = 0.05\nX0 = { real = [1.0, 2.0], imag = [0.5, 0] }"),
+                          "infl_x0.toml"))
+    np.testing.assert_allclose(s4.uncontrolled_vibration(), [1 + 0.5j, 2.0])
+    assert s4.uncontrolled_vibration(s4.lft.sample_deltas(np.random.default_rng(0), 3)).shape == (3, 2)
+
+
+def test_beam_spec_says_gyroscopics_are_left_out():
+    with pytest.warns(ModelNote, match="planar beam model: gyroscopic moments"):
+        spec = load_spec("examples/feedpump.toml")
+    assert PLANAR_NOTE in spec.notes and PLANAR_NOTE in spec.to_dict()["model_notes"]
 
 
 def test_overflowing_speed_is_refused(tmp_path, capsys):
