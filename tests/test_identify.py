@@ -180,3 +180,16 @@ def test_confidence_out_of_range_is_refused():
     T, X0 = _two_mass()
     with pytest.raises(InputError, match="confidence"):
         identify(simulate_runs(T, X0, _trials(1, 2, 0.5), 0.02, np.random.default_rng(0)), 1.0)
+
+
+def test_the_csv_example_in_the_docs_identifies(tmp_path, capsys):
+    import re
+    from pathlib import Path
+
+    block = re.search(r"```csv\n(.*?)```", Path("docs/spec.md").read_text(encoding="utf-8"), flags=re.S).group(1)
+    p = tmp_path / "runs.csv"
+    p.write_text(block)
+    out = tmp_path / "spec.toml"
+    assert main(["identify", str(p), "--speed", "3000", "--output", str(out)]) == 0, capsys.readouterr().err
+    spec = load_spec(out)
+    assert spec.lft.shape == (2, 1) and str(spec.lft.structure) == "c1 c1"
