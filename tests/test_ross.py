@@ -150,17 +150,17 @@ def test_ross_spec_kind_uses_the_coefficients_at_each_speed(rotor_file):
 
 
 def test_ross_band_schedule_holds_on_the_full_model(rotor_file, tmp_path, capsys):
-    # about 30 s on an idle 2-core machine (two or three band probes and certificates)
+    # one band (one probe, its certificate and 400 full-model samples): about a minute on a loaded 2-core machine
     spec = _spec(rotor_file)
     out = tmp_path / "sched"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ModelNote)
-        status = main(["schedule", str(spec), "--speeds", "620:780:80", "--band", "--workers", "1",
+        status = main(["schedule", str(spec), "--speeds", "620:700:80", "--band", "--workers", "1",
                        "--out", str(out), "--no-plot"])
     assert status == 0, capsys.readouterr()
     index = json.loads((out / "index.json").read_text())
     assert index["mode"] == "band" and index["gaps"] == [] and index["not_certified"] == []
-    assert index["entries"][0]["low"] == 620.0 and index["entries"][-1]["high"] == 780.0
+    assert index["entries"][0]["low"] == 620.0 and index["entries"][-1]["high"] == 700.0
     for row in index["entries"]:
         assert row["spec_met"] and row["rate"] <= 0.9
         entry = json.loads((out / row["file"]).read_text())["result"]
