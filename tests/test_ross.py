@@ -150,7 +150,8 @@ def test_ross_spec_kind_uses_the_coefficients_at_each_speed(rotor_file):
 
 
 def test_ross_band_schedule_holds_on_the_full_model(rotor_file, tmp_path, capsys):
-    # one band (one probe, its certificate and 400 full-model samples): about a minute on a loaded 2-core machine
+    # SLOW (> 20 s): one band (one probe, two band certificates, 400 full-model samples) took 328 s on the
+    # shared 2-core development machine at load 17; the band certificates (speed block r8) dominate
     spec = _spec(rotor_file)
     out = tmp_path / "sched"
     with warnings.catch_warnings():
