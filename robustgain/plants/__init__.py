@@ -1,4 +1,4 @@
-"""Plant models: structural (mass-spring-damper, beam) rotor models and paper example factories."""
+"""Plant models: structural (mass-spring-damper, beam, matrices, ROSS) rotor models and paper example factories."""
 
 from robustgain.plants.beam import (
     STEEL,
@@ -21,7 +21,16 @@ from robustgain.plants.feedpump import (
     feedpump_rotor,
     feedpump_speed_rpm,
 )
-from robustgain.plants.structural import StructuralModel, UncertainTerm, two_mass_example
+from robustgain.plants.ross import from_ross
+from robustgain.plants.structural import (
+    Deviation,
+    SpeedTable,
+    SpeedTerm,
+    StructuralModel,
+    UncertainTerm,
+    structural_from_nominal,
+    two_mass_example,
+)
 
 __all__ = [
     "FEEDPUMP_DELTAS",
@@ -29,9 +38,12 @@ __all__ = [
     "STEEL",
     "BeamRotor",
     "Bearing",
+    "Deviation",
     "Disk",
     "FeedPumpGeometry",
     "ShaftElement",
+    "SpeedTable",
+    "SpeedTerm",
     "StructuralModel",
     "UncertainTerm",
     "beam_rotor_from_table",
@@ -41,7 +53,9 @@ __all__ = [
     "feedpump_parameters",
     "feedpump_rotor",
     "feedpump_speed_rpm",
+    "from_ross",
     "load_beam_rotor",
+    "structural_from_nominal",
     "two_mass_example",
     "uniform_shaft",
 ]
