@@ -40,6 +40,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "bench",
     "schedule",
     "examples",
+    "identify",
 )
 
 
