@@ -364,7 +364,7 @@ def test_unwritable_plot_leaves_no_result_file(tmp_path, capsys):
 
 
 def test_analyze_reports_every_search_step_without_changing_the_result(spec, robust):
-    """on_test sees each bisection test; the certified values are the smallest certified x of each search."""
+    """on_test sees each mu bound of the searches; the certified values are the smallest certified x of each."""
     seen = []
     with_cb = analyze(spec.lft, robust.gain, eps=spec.eps, ratio=spec.ratio, witness=False,
                       on_test=lambda search, x, ok: seen.append((search, x, ok)))
@@ -374,4 +374,6 @@ def test_analyze_reports_every_search_step_without_changing_the_result(spec, rob
     ratio_ok = [x for s, x, ok in seen if s == "ratio" and ok]
     assert min(rate_ok) == with_cb.convergence_rate
     assert min(ratio_ok) ** 2 == pytest.approx(with_cb.performance_ratio, rel=1e-12)
-    assert any(not ok for s, _, ok in seen if s == "rate")  # the bisection brackets from below too
+    # after the bracket, the Dinkelbach iteration on the scale only steps down, each step certified
+    rate_xs = [x for s, x, ok in seen if s == "rate"]
+    assert len(rate_xs) >= 2 and all(b < a for a, b in zip(rate_xs, rate_xs[1:]) if b in rate_ok and a in rate_ok)

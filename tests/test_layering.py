@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 LAYERS = [
-    {"errors", "specfile", "files", "progress", "threads", "examples"},
+    {"errors", "specfile", "files", "progress", "threads"},
     {"uncertainty"},
     {"mu"},
     {"plants"},
@@ -21,7 +21,9 @@ LAYERS = [
 ]
 RANK = {name: i for i, layer in enumerate(LAYERS) for name in layer}
 ROOT = Path(__file__).resolve().parents[1] / "robustgain"
-MODULES = sorted(p for p in ROOT.rglob("*.py") if p.name != "__main__.py" and p != ROOT / "__init__.py")
+# robustgain/examples holds example files and scripts that build them (not library modules)
+MODULES = sorted(p for p in ROOT.rglob("*.py") if p.name != "__main__.py" and p != ROOT / "__init__.py"
+                 and "examples" not in p.relative_to(ROOT).parts)
 
 
 def _top(path: Path) -> str:

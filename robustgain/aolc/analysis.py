@@ -73,29 +73,29 @@ class ScaleCertificate:
 def smallest_scale_for(block: ScaledBlock, scalings: Scalings) -> float:
     """The smallest ``x`` that the fixed ``scalings`` prove, in closed form (``inf`` if none).
 
-    The scaled rows of ``M(x) = diag(I, I/x) M1`` carry the last (full) block, whose G is 0 and
-    whose D is ``d_f I``; so with ``M1 = [Ms; Mf]`` the LMI of :func:`robustgain.mu.certify_scalings`
-    at ``beta = 1`` reads ``A0 + B / x^2 < D_R`` with ``A0 = Ms^H D_s Ms + j(G M1 - M1^H G^H)`` and
-    ``B = d_f Mf^H Mf >= 0``. It holds iff ``R = D_R - A0 > 0`` and
+    The scaled rows of ``M(x) = diag(I, I/x) M1`` carry the last block (full, or a repeated complex
+    scalar), whose G is 0 and whose D on those rows is ``D_f`` (``d_f I`` for a full block); so with
+    ``M1 = [Ms; Mf]`` the LMI of :func:`robustgain.mu.certify_scalings` at ``beta = 1`` reads
+    ``A0 + B / x^2 < D_R`` with ``A0 = Ms^H D_s Ms + j(G M1 - M1^H G^H)`` and
+    ``B = Mf^H D_f Mf >= 0``. It holds iff ``R = D_R - A0 > 0`` and
     ``x^2 > lambda_max(L^-1 B L^-H)`` (``R = L L^H``): a generalized eigenvalue problem.
     The caller re-verifies the value like any bound.
     """
-    s = block.structure
     k = block.scaled_rows
     DL, DR, G = scalings.D_left(), scalings.D_right(), scalings.G_matrix()
     M1 = np.asarray(block.M1, dtype=complex)
     Ms, Mf = M1[:-k], M1[-k:]
-    d_f = float(scalings.d[len(s) - 1][0, 0].real)
     GM = G @ M1
     A0 = Ms.conj().T @ DL[:-k, :-k] @ Ms + 1j * (GM - GM.conj().T)
     R = DR - 0.5 * (A0 + A0.conj().T)
+    B = Mf.conj().T @ DL[-k:, -k:] @ Mf  # d_f Mf^H Mf for a full block; Mf^H D_c Mf for a repeated one
     try:
         L = np.linalg.cholesky(R)
     except np.linalg.LinAlgError:
         return math.inf
-    Y = np.linalg.solve(L, Mf.conj().T) * math.sqrt(d_f)  # L^-1 Mf^H sqrt(d_f): B-form = Y Y^H
-    lam = float(np.linalg.norm(Y, 2)) ** 2
-    return math.sqrt(lam)
+    Z = np.linalg.solve(L, np.linalg.solve(L, 0.5 * (B + B.conj().T)).conj().T)  # L^-1 B L^-H
+    lam = float(np.linalg.eigvalsh(0.5 * (Z + Z.conj().T))[-1])
+    return math.sqrt(max(lam, 0.0))
 
 
 def certified_scale(
