@@ -165,6 +165,17 @@ class RealParameter:
     def is_uncertain(self) -> bool:
         return self.hi > self.lo
 
+    @property
+    def changes_sign(self) -> bool:
+        """True if the range holds values of the sign opposite to a nonzero nominal (zero itself does not count).
+
+        >>> RealParameter.percent("k", 1.0, 150).changes_sign, RealParameter.percent("k", 1.0, 100).changes_sign
+        (True, False)
+        >>> RealParameter.plusminus("k3", 0.0, 0.875).changes_sign   # no sign to keep: a nominal of zero
+        False
+        """
+        return (self.nominal > 0 and self.lo < 0) or (self.nominal < 0 and self.hi > 0)
+
     def value(self, delta: float | np.ndarray) -> float | np.ndarray:
         """Parameter value for normalised ``delta`` in ``[-1, 1]``."""
         return self.center + self.radius * np.asarray(delta) if np.ndim(delta) else (
@@ -186,7 +197,10 @@ class RealParameter:
     def from_table(cls, name: str, table: Table) -> RealParameter:
         """Read ``nominal`` plus exactly one of ``plusminus``, ``percent``, ``range`` (and ``unit``).
 
-        ``unit`` (default SI) applies to ``nominal``, ``plusminus`` and ``range``.
+        ``unit`` (default SI) applies to ``nominal``, ``plusminus`` and ``range``. A range that
+        takes a nonzero nominal across zero (a spring ``1 +- 150 %`` down to a negative
+        stiffness) is refused unless ``allow_sign_change = true`` (:attr:`changes_sign`); a
+        nominal of zero (``0 +- r``) has no sign to keep.
 
         >>> from robustgain.specfile import Table
         >>> RealParameter.from_table("k1", Table({"nominal": 55, "plusminus": 1.75, "unit": "N/um"}, "k1"))
@@ -203,6 +217,7 @@ class RealParameter:
                 raise table.error(None, "give exactly one of plusminus, percent or range "
                                   f"(found {', '.join(given) or 'none'})")
             kind = given[0]
+            sign_change = table.boolean("allow_sign_change", False)
             if kind == "range":
                 lo, hi = table.numbers("range", length=2)
                 if lo > hi:
@@ -210,11 +225,21 @@ class RealParameter:
                 nominal = table.number("nominal", 0.5 * (lo + hi))
                 if not lo <= nominal <= hi:
                     raise table.error("nominal", f"{nominal:g} lies outside range [{lo:g}, {hi:g}]")
-                return cls(name, nominal * f, lo * f, hi * f)
-            nominal = table.number("nominal")
-            if kind == "plusminus":
-                return cls.plusminus(name, nominal * f, table.number("plusminus", nonnegative=True) * f)
-            return cls.percent(name, nominal * f, table.number("percent", nonnegative=True))
+                p = cls(name, nominal * f, lo * f, hi * f)
+            else:
+                nominal = table.number("nominal")
+                if kind == "plusminus":
+                    p = cls.plusminus(name, nominal * f, table.number("plusminus", nonnegative=True) * f)
+                else:
+                    p = cls.percent(name, nominal * f, table.number("percent", nonnegative=True))
+            if p.changes_sign and not sign_change:
+                lo, hi = p.lo / f, p.hi / f
+                keep = {"percent": "a percent below 100", "plusminus": f"plusminus below |nominal| = {abs(nominal):g}",
+                        "range": "a range on the side of zero of the nominal"}[kind]
+                raise table.error(kind, f"takes {name} from its nominal {nominal:g} across zero to [{lo:g}, {hi:g}]"
+                                  f"{' ' + unit if unit else ''}; use {keep}, or allow_sign_change = true if "
+                                  f"{name} may really change sign (docs/spec.md)")
+            return p
 
 
 @dataclass(frozen=True)

@@ -46,15 +46,32 @@ class Comparison:
     worst: dict[str, int]
 
     def summary(self) -> dict[str, dict[str, Any]]:
-        return {k: h.to_dict() for k, h in self.histories.items()}
+        """Worst cases per gain, each saying which plants it counts.
+
+        ``worst_*_all`` are over **all** sampled plants: ``inf`` as soon as one plant diverges
+        (``rho(I + A T) >= 1``: no steady state, so no finite ratio or rate). The
+        ``worst_steady_ratio`` and ``worst_observed_rate`` of
+        :meth:`AdaptationHistory.to_dict` count the converging plants only (``None`` if
+        none converges); ``diverged`` is the number of diverging plants.
+        """
+        return {k: _summary(h) for k, h in self.histories.items()}
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {"seed": self.seed, "gains": {}}
         for k, h in self.histories.items():
             i = self.worst[k]
-            out["gains"][k] = {**h.to_dict(), "worst_sample": {
+            out["gains"][k] = {**_summary(h), "worst_sample": {
                 name: float(np.real(v[i])) for name, v in self.parameters.items()}}
         return out
+
+
+def _summary(h: AdaptationHistory) -> dict[str, Any]:
+    """:meth:`AdaptationHistory.to_dict` plus the worst cases over all plants (diverging ones as ``inf``)."""
+    d = h.to_dict()
+    diverged = int(np.count_nonzero(h.diverged))
+    return {**d, "diverged": diverged,
+            "worst_steady_ratio_all": math.inf if diverged else d["worst_steady_ratio"],
+            "worst_observed_rate_all": math.inf if diverged else d["worst_observed_rate"]}
 
 
 def grid_deltas(spec: ConvergentSpec, n: int) -> np.ndarray:

@@ -155,6 +155,9 @@ def _value(t: Table, key: str, params: dict[str, RealParameter], units: dict[str
             raise t.error(key, f"[uncertain.{v}] is written in {units[v]!r}, not a unit of "
                           f"{'stiffness' if key == 'k' else 'damping'} (expected "
                           f"{', '.join(u for u in _LUMPED_UNITS[key] if u)})")
+        if key == "c" and params[v].lo < 0:  # allow_sign_change does not make a passive damper active
+            raise t.error(key, f"[uncertain.{v}] goes down to {params[v].lo:g} N s/m: a damper must stay >= 0 "
+                          "over its range (narrow the range)")
         used.add(v)
         return params[v]
     return t.number(key, nonnegative=True)

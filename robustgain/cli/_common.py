@@ -11,7 +11,18 @@ from typing import Any
 from robustgain.errors import InputError
 from robustgain.files import atomic_write, atomic_write_json, to_jsonable
 
-__all__ = ["check_writable", "print_json", "save_figure", "write_json"]
+__all__ = ["FAMILIES", "SPEC_HELP", "check_family", "check_writable", "print_json", "save_figure", "spec_family",
+           "write_json"]
+
+#: Where the spec keys are documented (shown in the --help of every command that reads a spec).
+SPEC_HELP = "spec file (TOML); every key, unit and default: docs/spec.md"
+
+#: The three spec families: top-level tables that mark each one, and the commands that read it.
+FAMILIES: dict[str, tuple[str, tuple[str, ...], str]] = {
+    "aolc": ("a convergent-control", ("targets",), "robustgain synthesize|analyze|compare|schedule"),
+    "aac": ("an AAC", ("gains", "imbalance", "aac"), "robustgain aac map|simulate|verify"),
+    "fslq": ("an FS-LQ", ("rotor", "design"), "robustgain fslq design|response|verify|compare"),
+}
 
 
 def check_writable(path: str | Path | None, flag: str) -> None:
@@ -36,6 +47,45 @@ def check_writable(path: str | Path | None, flag: str) -> None:
         os.unlink(tmp)
     except OSError as exc:
         raise InputError(f"{flag} {path}: cannot write there ({exc.strerror or exc})") from None
+
+
+def spec_family(data: Any) -> str | None:
+    """The family (``"aolc"``, ``"aac"``, ``"fslq"``) a parsed spec table looks like, or None.
+
+    Decided by top-level tables only (:data:`FAMILIES`); ``None`` when no family or more than
+    one matches (then the family's own reader reports what is wrong).
+
+    >>> spec_family({"plant": {"kind": "lumped"}, "targets": {}}), spec_family({"gains": {}, "plant": {}})
+    ('aolc', 'aac')
+    >>> spec_family({"rotor": {}, "design": {}}), spec_family({"name": "x"})
+    ('fslq', None)
+    """
+    if not isinstance(data, dict):
+        return None
+    hits = [f for f, (_, marks, _) in FAMILIES.items() if any(k in data for k in marks)]
+    return hits[0] if len(hits) == 1 else None
+
+
+def check_family(path: str | Path, family: str) -> None:
+    """Refuse a spec file of another family with one line that names the right command.
+
+    A file that cannot be read, or looks like no family, is left to the family's own reader
+    (its error names the missing key).
+    """
+    from robustgain.errors import SpecError
+    from robustgain.specfile import load_toml
+
+    try:
+        data = load_toml(path).data
+    except SpecError:
+        return
+    found = spec_family(data)
+    if found is None or found == family:
+        return
+    what, marks, commands = FAMILIES[found]
+    tables = ", ".join(f"[{k}]" for k in marks if k in data)
+    raise SpecError(f"{path}: this is {what} spec ({tables}), not {FAMILIES[family][0]} one: use `{commands} "
+                    f"{path}` (spec reference: docs/spec.md)")
 
 
 def write_json(path: str | Path | None, obj: Any) -> None:

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from robustgain.cli._common import check_writable, save_figure, write_json
+from robustgain.cli._common import SPEC_HELP, check_family, check_writable, save_figure, write_json
 from robustgain.errors import InfeasibleSpecError, InputError
 
 __all__ = ["format_synthesis", "register"]
@@ -121,8 +121,15 @@ def cmd_synthesize(args: argparse.Namespace) -> int:
     return 0
 
 
-def _parse_band(text: str, unit: str) -> tuple[float, float]:
-    """``LOW:HIGH`` in ``unit`` -> rad/s."""
+def _spec_unit(spec: Any) -> str:
+    """The speed unit the spec's ``[operating]`` table is written in (``rad/s`` if none)."""
+    op = spec.source.get("operating", {}) if isinstance(spec.source, dict) else {}
+    unit = op.get("unit", "rad/s") if isinstance(op, dict) else "rad/s"
+    return unit if isinstance(unit, str) else "rad/s"
+
+
+def _parse_band(text: str, unit: str, origin: str = "--unit") -> tuple[float, float]:
+    """``LOW:HIGH`` in ``unit`` -> rad/s (``origin`` says where the unit came from, for the messages)."""
     from robustgain.schedule import SPEED_UNITS
 
     if unit not in SPEED_UNITS:
@@ -132,8 +139,29 @@ def _parse_band(text: str, unit: str) -> tuple[float, float]:
     except ValueError:
         lo = hi = math.nan
     if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
-        raise InputError(f"--band {text!r}: expected LOW:HIGH with 0 < LOW < HIGH (e.g. 4000:4400 --unit rpm)")
+        raise InputError(f"--band {text!r}: expected LOW:HIGH with 0 < LOW < HIGH, in {unit} ({origin}), "
+                         "e.g. --band 4000:4400")
     return lo * SPEED_UNITS[unit], hi * SPEED_UNITS[unit]
+
+
+def _failure(cert: Any, eps: float, ratio: float, diverging: tuple[int, int] | None = None) -> str | None:
+    """One line saying why a certified gain fails the spec or diverges (``None`` if it meets the spec).
+
+    ``diverging`` is ``(count, samples)`` of sampled plants on which the gain diverges.
+    """
+    bits = []
+    w = cert.unstable_witness
+    if w and w["spectral_radius"] >= 1.0:
+        at = ", ".join(f"{k} = {v:.4g}" for k, v in w["parameters"].items())
+        bits.append(f"it diverges at {at} (rho(I + A T) = {w['spectral_radius']:.4f})")
+    if diverging and diverging[0]:
+        bits.append(f"it diverges on {diverging[0]} of {diverging[1]} sampled plants")
+    if not cert.meets(eps, ratio):
+        bits.insert(0, f"certified rate {_fmt(cert.convergence_rate)} (target {eps:g}), "
+                    f"J_n/J_opt {_fmt(cert.performance_ratio)} (target {ratio:g})")
+    elif not bits:
+        return None
+    return "the gain does not meet the spec: " + "; ".join(bits)
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
@@ -142,16 +170,20 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 
     _check_out(args.output, "--output", (".json",))
     _check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
-    if args.band is None and (args.band_order is not None or args.unit is not None or args.plot is not None
-                              or args.samples is not None):
-        raise InputError("--band-order, --unit, --samples and --plot: only with --band LOW:HIGH")
+    if args.band is None:
+        given = [f for f, v in (("--band-order", args.band_order), ("--unit", args.unit), ("--samples", args.samples),
+                                ("--plot", args.plot)) if v is not None]
+        if given:
+            raise InputError(f"{', '.join(given)}: only with --band LOW:HIGH")
     samples = 400 if args.samples is None else args.samples
     if samples < 2:
         raise InputError(f"--samples {samples}: expected at least 2 sampled plants")
-    unit = args.unit or "rad/s"
-    if args.band is not None:
-        lo, hi = _parse_band(args.band, unit)
+    if args.unit is not None:
+        lo, hi = _parse_band(args.band, args.unit)
     spec = load_spec(args.spec)
+    unit = args.unit or _spec_unit(spec)
+    if args.band is not None and args.unit is None:
+        lo, hi = _parse_band(args.band, unit, "the unit of the spec's [operating] speed; --unit to change")
     n, m = spec.lft.shape
     A = _load_gain(args.gain, (m, n))
     alpha = args.alpha if args.alpha is not None else spec.alpha
@@ -220,6 +252,13 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     if args.plot:
         save_figure(figure, args.plot)
         print(f"  wrote {args.plot}")
+    diverging = None
+    if extra:
+        smp = extra["sampled"]
+        diverging = (round(smp["fraction_diverged"] * smp["samples"]), smp["samples"])
+    why = _failure(cert, spec.eps, spec.ratio, diverging)
+    if why:
+        raise InfeasibleSpecError(why)
     return 0
 
 
@@ -268,19 +307,29 @@ def cmd_compare(args: argparse.Namespace) -> int:
                         cycles=args.cycles, grid=args.grid,
                         certificates={"nominal": cert_nom, "robust": cert_rob}, progress=args.progress)
     s = cmp.summary()
-    print(f"{spec.name}: {args.samples} {'evenly spaced' if args.grid else 'sampled'} plants, seed {args.seed}, "
+    n_plants = args.samples
+    print(f"{spec.name}: {n_plants} {'evenly spaced' if args.grid else 'sampled'} plants, seed {args.seed}, "
           f"{args.cycles} cycles")
-    print(f"  {'':<26}{'nominal gain':>16}{'robust gain':>16}")
+    print(f"  {'':<40}{'nominal gain':>16}{'robust gain':>16}")
+
+    def worst_all(key: str) -> Any:  # over all plants: a diverging plant has no steady state
+        return lambda d: "diverges" if d["diverged"] else _fmt(d[key])
+
     rows = [
-        ("diverging samples", lambda d: f"{100 * d['fraction_diverged']:.1f} %"),
-        ("worst J_n/J_opt", lambda d: _fmt(d["worst_steady_ratio"])),
-        ("worst rate sigma(I+AT)", lambda d: _fmt(d["worst_contraction"])),
-        ("worst observed rate", lambda d: _fmt(d["worst_observed_rate"])),
+        ("diverging plants (rho(I+AT) >= 1)", lambda d: f"{d['diverged']} ({100 * d['fraction_diverged']:.1f} %)"),
+        ("worst J_n/J_opt, all plants", worst_all("worst_steady_ratio")),
+        ("  converging plants only", lambda d: _fmt(d["worst_steady_ratio"])),
+        ("worst sigma_max(I+AT), all plants", lambda d: _fmt(d["worst_contraction"])),
+        ("worst observed rate, all plants", worst_all("worst_observed_rate")),
+        ("  converging plants only", lambda d: _fmt(d["worst_observed_rate"])),
+        ("certified rate, every plant", lambda d: _fmt(d["cert"].convergence_rate)),
+        ("certified J_n/J_opt, every plant", lambda d: _fmt(d["cert"].performance_ratio)),
     ]
+    s["nominal"]["cert"], s["robust"]["cert"] = cert_nom, cert_rob
     for label, f in rows:
-        print(f"  {label:<26}{f(s['nominal']):>16}{f(s['robust']):>16}")
-    print(f"  {'certified rate':<26}{_fmt(cert_nom.convergence_rate):>16}{_fmt(cert_rob.convergence_rate):>16}")
-    print(f"  {'certified J_n/J_opt':<26}{_fmt(cert_nom.performance_ratio):>16}{_fmt(cert_rob.performance_ratio):>16}")
+        print(f"  {label:<40}{f(s['nominal']):>16}{f(s['robust']):>16}")
+    if any(d["diverged"] for d in s.values()):
+        print("  diverges: a plant has no steady state (rho >= 1), so the worst case over all plants is unbounded")
     print("  every sample lies within the certified bounds")
     write_json(args.output, {**cmp.to_dict(), "gain": A_rob, "nominal_gain": A_nom,
                              "certificate": cert_rob.to_dict(), "nominal": cert_nom.to_dict(),
@@ -290,30 +339,50 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
         save_figure(plot_comparison(cmp, title=spec.name, ratio_target=spec.ratio), args.plot)
         print(f"  wrote {args.plot}")
+    rob = s["robust"]
+    why = _failure(cert_rob, spec.eps, spec.ratio, (rob["diverged"], rob["samples"]))
+    if why:
+        raise InfeasibleSpecError(why.replace("the gain", "the robust gain", 1))
     return 0
+
+
+def _aolc_spec(func: Any) -> Any:
+    """``func`` after refusing a spec of another family (AAC, FS-LQ) with a hint at the right command."""
+
+    def run(args: argparse.Namespace) -> int:
+        check_family(args.spec, "aolc")
+        return func(args)
+
+    return run
+
+
+_EXIT = ("Exit status: 0 when the gain is certified to the spec's targets, 1 when it is not (or diverges on a "
+         "plant; one line on stderr says why), 2 on bad input. Spec keys: docs/spec.md.")
 
 
 def register(sub: Any) -> None:
     p = sub.add_parser("synthesize", help="synthesize a certified robust convergent-control gain from a spec",
-                       description="Synthesize a convergent-control gain certified over the spec's uncertainty set.")
-    p.add_argument("spec", help="spec file (TOML)")
+                       description="Synthesize a convergent-control gain certified over the spec's uncertainty set. "
+                       + _EXIT)
+    p.add_argument("spec", help=SPEC_HELP)
     p.add_argument("--output", "-o", help="write the result JSON here")
     p.add_argument("--optimize", choices=("rate", "performance"), help="keep tightening this target")
     p.add_argument("--plot", help="plot of the D-K history (.png/.pdf/.svg)")
     p.add_argument("--verbose", "-v", action="store_true", help="one line per D-K iteration on stderr")
     p.add_argument("--check-samples", type=int, default=2000,
                    help="sampled plants checked against the certificate (default 2000)")
-    p.set_defaults(func=cmd_synthesize)
+    p.set_defaults(func=_aolc_spec(cmd_synthesize))
 
     p = sub.add_parser("analyze", help="certify a given gain (rate, performance, kappa)",
                        description="Certify the convergence rate and performance of a given gain, at the "
-                       "spec's speed or (--band) over a whole speed band.")
-    p.add_argument("spec", help="spec file (TOML)")
+                       "spec's speed or (--band) over a whole speed band. " + _EXIT)
+    p.add_argument("spec", help=SPEC_HELP)
     p.add_argument("--gain", required=True, help="result JSON holding 'gain'")
     p.add_argument("--alpha", type=float, help="also compute the seed's finite-alpha bound kappa (Eq. 12)")
     p.add_argument("--band", metavar="LOW:HIGH",
                    help="certify over every speed of this band (lumped or beam plants), not at the spec's speed")
-    p.add_argument("--unit", help="unit of --band: rad/s (default), rpm or Hz")
+    p.add_argument("--unit", help="unit of --band: rad/s, rpm or Hz (default: the unit of the spec's "
+                   "[operating] speed)")
     p.add_argument("--band-order", type=int, metavar="K",
                    help="kept poles of a reduced band model (large rotors; default: chosen per band)")
     p.add_argument("--samples", type=int, default=None,
@@ -322,11 +391,13 @@ def register(sub: Any) -> None:
                    help="with --band: sigma_max(I + A T) of the sampled plants and the worst box corner "
                    "against speed (.png/.pdf/.svg)")
     p.add_argument("--output", "-o", help="write the certificate JSON here")
-    p.set_defaults(func=cmd_analyze)
+    p.set_defaults(func=_aolc_spec(cmd_analyze))
 
     p = sub.add_parser("compare", help="nominal versus robust gain on sampled uncertain plants",
-                       description="Re-simulate the adaptation on sampled plants for the nominal and robust gains.")
-    p.add_argument("spec", help="spec file (TOML)")
+                       description="Re-simulate the adaptation on sampled plants for the nominal and robust gains. "
+                       "Worst cases are given over all plants (a diverging plant makes them unbounded) and over "
+                       "the converging plants only. " + _EXIT.replace("the gain", "the robust gain"))
+    p.add_argument("spec", help=SPEC_HELP)
     p.add_argument("--gain", help="result JSON of a robust gain (default: synthesize one)")
     p.add_argument("--samples", type=int, default=1000, help="number of sampled plants (default 1000)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
@@ -335,4 +406,4 @@ def register(sub: Any) -> None:
     p.add_argument("--output", "-o", help="write the comparison JSON here")
     p.add_argument("--plot", help="J_i/J_opt histories (.png/.pdf/.svg)")
     p.add_argument("--progress", action="store_true", default=None, help="force the progress bar")
-    p.set_defaults(func=cmd_compare)
+    p.set_defaults(func=_aolc_spec(cmd_compare))

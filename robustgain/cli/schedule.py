@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -89,9 +90,26 @@ def _workers(text: str | None) -> int:
     return n
 
 
+def _spec_unit(path: str) -> str:
+    """The unit of the spec's ``[operating]`` speed (``rad/s`` when absent or unreadable: the loader says why)."""
+    from robustgain.errors import SpecError
+    from robustgain.specfile import load_toml
+
+    try:
+        op = load_toml(path).data.get("operating", {})
+    except SpecError:
+        return "rad/s"
+    unit = op.get("unit", "rad/s") if isinstance(op, dict) else "rad/s"
+    return unit if isinstance(unit, str) else "rad/s"
+
+
 def cmd_schedule(args: argparse.Namespace) -> int:
+    from robustgain.cli._common import check_family
     from robustgain.schedule import SPEED_UNITS, parse_speeds, run_band_schedule, run_point_schedule
 
+    check_family(args.spec, "aolc")
+    if args.unit is None:
+        args.unit = _spec_unit(args.spec)
     if args.unit not in SPEED_UNITS:
         raise InputError(f"--unit {args.unit!r}: expected one of {', '.join(SPEED_UNITS)}")
     speeds = parse_speeds(args.speeds)
@@ -124,7 +142,11 @@ def cmd_schedule(args: argparse.Namespace) -> int:
 
         save_figure(plot_schedule(sched), plot)
         print(f"  wrote {plot}")
-    return 1 if sched.not_certified else 0
+    if sched.not_certified:
+        print(f"robustgain schedule: {len(sched.not_certified)} of {len(sched.speeds)} speeds have no gain certified "
+              "to the spec", file=sys.stderr)
+        return 1
+    return 0
 
 
 def register(sub: Any) -> None:
@@ -135,11 +157,13 @@ def register(sub: Any) -> None:
         "mu upper bound: one gain per speed (warm-started along fixed chains), or with --band as few gains as "
         "the greedy search finds, each certified over a whole interval of speed. One JSON file per finished "
         "speed or band (atomic), index.json / index.csv, a plot. Re-running the same command resumes: "
-        "finished speeds are not recomputed. Exit status 1 if some speed has no certified gain.")
-    p.add_argument("spec", metavar="SPEC.toml", help="spec file (lumped or beam plant)")
+        "finished speeds are not recomputed; a DIR holding results of another spec is refused. Exit status 1 if some "
+        "speed has no certified gain (one line on stderr says how many), 2 on bad input.")
+    p.add_argument("spec", metavar="SPEC.toml", help="spec file (lumped or beam plant); every key: docs/spec.md")
     p.add_argument("--speeds", required=True, metavar="START:STOP:STEP",
                    help="speed grid, e.g. 500:6000:200 (STOP is always included)")
-    p.add_argument("--unit", default="rad/s", help="unit of --speeds: rad/s (default), rpm or Hz")
+    p.add_argument("--unit", help="unit of --speeds: rad/s, rpm or Hz (default: the unit of the spec's "
+                   "[operating] speed)")
     p.add_argument("--band", action="store_true", help="certify each gain over an interval of speed")
     p.add_argument("--workers", metavar="N", help="local worker processes (default: CPU count)")
     p.add_argument("--dask", metavar="ADDRESS", help="run on this Dask scheduler, e.g. tcp://127.0.0.1:8786")
