@@ -739,6 +739,31 @@ def _prepare(spec_path: str | Path, out: str | Path, unit: str, workers: int,
     return spec, spec_hash(spec), path, out_p
 
 
+def check_out_reuse(spec_path: str | Path, out: str | Path) -> None:
+    """Refuse an output directory holding schedule results of another spec or other targets.
+
+    ``run_point_schedule`` / ``run_band_schedule`` recompute such files and overwrite them;
+    the command line calls this first, so that a changed spec never silently replaces a
+    finished schedule (one line naming the directory and the fix). Probe files are not read.
+    """
+    from robustgain.aolc.spec import load_spec
+
+    out_p = Path(out)
+    if not out_p.is_dir():
+        return
+    files = sorted(out_p.glob("*.json"))
+    if not files:
+        return
+    shash = spec_hash(load_spec(str(Path(spec_path).resolve())))
+    for f in files:
+        d = _read(f)
+        other = d.get("spec_hash") if d else None
+        if isinstance(other, str) and other != shash:
+            raise InputError(f"--out {out}: holds results of another spec or other targets ({f.name}: spec_hash "
+                             f"{other[:8]}, this spec: {shash[:8]}); give a fresh --out DIR, or delete {out} to "
+                             "recompute there")
+
+
 def _targets(spec: Any) -> dict[str, float]:
     return {"convergence_rate": spec.eps, "performance_ratio": spec.ratio}
 

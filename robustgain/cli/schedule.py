@@ -105,7 +105,7 @@ def _spec_unit(path: str) -> str:
 
 def cmd_schedule(args: argparse.Namespace) -> int:
     from robustgain.cli._common import check_family
-    from robustgain.schedule import SPEED_UNITS, parse_speeds, run_band_schedule, run_point_schedule
+    from robustgain.schedule import SPEED_UNITS, check_out_reuse, parse_speeds, run_band_schedule, run_point_schedule
 
     check_family(args.spec, "aolc")
     if args.unit is None:
@@ -128,6 +128,7 @@ def cmd_schedule(args: argparse.Namespace) -> int:
         raise InputError("--band-iter: only with --band (D-K iterations on one-step bands)")
     if args.band_iter < 0:
         raise InputError(f"--band-iter {args.band_iter}: expected a number of D-K iterations >= 0")
+    check_out_reuse(args.spec, out)  # a changed spec must not overwrite a finished schedule
     common = {"unit": args.unit, "workers": workers, "dask": args.dask, "show_progress": args.progress}
     if args.band:
         sched = run_band_schedule(args.spec, speeds, out, band_iter=args.band_iter, band_order=args.band_order,
