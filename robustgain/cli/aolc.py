@@ -310,7 +310,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     n_plants = args.samples
     print(f"{spec.name}: {n_plants} {'evenly spaced' if args.grid else 'sampled'} plants, seed {args.seed}, "
           f"{args.cycles} cycles")
-    print(f"  {'':<40}{'nominal gain':>16}{'robust gain':>16}")
+    print(f"  {'':<44}{'nominal gain':>16}{'robust gain':>16}")
 
     def worst_all(key: str) -> Any:  # over all plants: a diverging plant has no steady state
         return lambda d: "diverges" if d["diverged"] else _fmt(d[key])
@@ -318,16 +318,16 @@ def cmd_compare(args: argparse.Namespace) -> int:
     rows = [
         ("diverging plants (rho(I+AT) >= 1)", lambda d: f"{d['diverged']} ({100 * d['fraction_diverged']:.1f} %)"),
         ("worst J_n/J_opt, all plants", worst_all("worst_steady_ratio")),
-        ("  converging plants only", lambda d: _fmt(d["worst_steady_ratio"])),
+        ("worst J_n/J_opt, converging plants only", lambda d: _fmt(d["worst_steady_ratio"])),
         ("worst sigma_max(I+AT), all plants", lambda d: _fmt(d["worst_contraction"])),
         ("worst observed rate, all plants", worst_all("worst_observed_rate")),
-        ("  converging plants only", lambda d: _fmt(d["worst_observed_rate"])),
+        ("worst observed rate, converging plants only", lambda d: _fmt(d["worst_observed_rate"])),
         ("certified rate, every plant", lambda d: _fmt(d["cert"].convergence_rate)),
         ("certified J_n/J_opt, every plant", lambda d: _fmt(d["cert"].performance_ratio)),
     ]
     s["nominal"]["cert"], s["robust"]["cert"] = cert_nom, cert_rob
     for label, f in rows:
-        print(f"  {label:<40}{f(s['nominal']):>16}{f(s['robust']):>16}")
+        print(f"  {label:<44}{f(s['nominal']):>16}{f(s['robust']):>16}")
     if any(d["diverged"] for d in s.values()):
         print("  diverges: a plant has no steady state (rho >= 1), so the worst case over all plants is unbounded")
     print("  every sample lies within the certified bounds")
