@@ -48,6 +48,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -215,9 +216,35 @@ def _children_cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
+#: raw outputs of command sequences already run (blocks showing the same commands run them once)
+_CACHE: dict[tuple, tuple[list[list[str]], float, float]] = {}
+_LOCKS: dict[tuple, threading.Lock] = {}
+_GUARD = threading.Lock()
+
+
+def _normal(shell: str) -> str:
+    """A command without line continuations and without a trailing ``# excerpt`` comment."""
+    return " ".join(re.sub(r"\s+#\s*excerpt\s*$", "", shell.replace("\\\n", " ")).split())
+
+
 def run_block(block: Block, images: Path | None = None) -> tuple[list[list[str]], float, float]:
     """Run a block's commands; returns the new output of each command, the wall time and the CPU time
-    of the commands (meaningful with ``-j 1`` only: other blocks' commands count too)."""
+    of the commands (meaningful with ``-j 1`` only: other blocks' commands count too).
+
+    Blocks that show the same commands (continuations and ``# excerpt`` aside) with the same
+    expected statuses run them once per process; each applies its own filters.
+    """
+    key = tuple((_normal(c.shell), block.option("status", k, "0")) for k, c in enumerate(block.commands, 1))
+    with _GUARD:
+        lock = _LOCKS.setdefault(key, threading.Lock())
+    with lock:
+        if key not in _CACHE:
+            _CACHE[key] = _run(block, images)
+        raw, wall, cpu = _CACHE[key]
+    return [_filter(block, k, lines) for k, lines in enumerate(raw, 1)], wall, cpu
+
+
+def _run(block: Block, images: Path | None) -> tuple[list[list[str]], float, float]:
     scratch = _scratch()
     t0 = time.perf_counter()
     c0 = _children_cpu()
@@ -241,7 +268,7 @@ def run_block(block: Block, images: Path | None = None) -> tuple[list[list[str]]
                 tail = "\n".join("    " + s for s in lines[-8:])
                 raise RenderError(f"{block.where}: command {k} exited with status {proc.returncode}, expected "
                                   f"{expected}: {cmd.shell}\n{tail}")
-            outputs.append(_filter(block, k, lines))
+            outputs.append(lines)
         if images is not None:
             for f in (scratch / "docs" / "img").iterdir():
                 shutil.copy2(f, images / f.name)
