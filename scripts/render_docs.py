@@ -371,7 +371,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("files", nargs="*", type=Path, help="Markdown files (default: README.md and docs/*.md)")
     ap.add_argument("--check", action="store_true", help="compare the blocks with the commands' output; write nothing")
-    ap.add_argument("--skip-slow", action="store_true", help="leave out blocks marked slow")
+    slow = ap.add_mutually_exclusive_group()
+    slow.add_argument("--skip-slow", action="store_true", help="leave out blocks marked slow")
+    slow.add_argument("--slow-only", action="store_true", help="only the blocks marked slow")
     ap.add_argument("--only", metavar="TEXT", help="only blocks whose commands or location contain TEXT")
     ap.add_argument("--list", action="store_true", help="list the marked blocks and exit")
     ap.add_argument("--images", action="store_true", help="copy the plots the commands write to docs/img/")
@@ -391,7 +393,7 @@ def main(argv: list[str] | None = None) -> int:
             opts = " ".join(k if not v else f"{k}={v!r}" for k, v in b.options.items())
             print(f"{b.where:<28} {opts or '-':<20} " + " ; ".join(c.shell.replace("\\\n", " ") for c in b.commands))
         return 0
-    chosen = [b for b in blocks if not (args.skip_slow and b.slow)
+    chosen = [b for b in blocks if not (args.skip_slow and b.slow) and not (args.slow_only and not b.slow)
               and (args.only is None or args.only in b.where or any(args.only in c.shell for c in b.commands))]
     images = ROOT / "docs" / "img" if args.images and not args.check else None
     results: dict[tuple[Path, int], list[list[str]]] = {}
