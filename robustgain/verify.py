@@ -1,9 +1,17 @@
-"""Monte-Carlo verification harness shared by all three controller families.
+"""Monte-Carlo verification harness of the AAC and FS-LQ families (sampled physical parameters).
 
 A family supplies a function that evaluates one sampled plant and returns named
 metrics (floats); the harness draws the samples from the uncertain parameters
 with an explicit seed, shows a progress bar, and summarises. Families with a
 vectorised evaluator pass ``batch=True`` and receive all samples at once.
+
+Convergent control (:mod:`robustgain.aolc`) does not use it: its plants are the
+members of an uncertain LFT, sampled as the normalised ``Delta`` of the LFT's block
+structure (:meth:`robustgain.lft.UncertainLFT.sample_deltas`), which also has complex
+discs and full complex blocks (measured influence coefficients, speed-band error blocks)
+that are no :class:`~robustgain.uncertainty.RealParameter`. Its harness,
+:mod:`robustgain.aolc.compare`, re-simulates a whole stack of plants at once and checks
+every sample against the certified bounds.
 
 Examples
 --------
