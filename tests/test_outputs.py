@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -121,7 +122,8 @@ def test_band_error_names_the_unit_and_where_it_came_from(rpm_spec, gains, capsy
     _, robust = gains
     assert main(["analyze", str(rpm_spec), "--gain", str(robust), "--band", "11.5:10.5"]) == 2
     line = _one_line(capsys.readouterr().err)
-    assert "--band '11.5:10.5'" in line and "in rpm (the unit of the spec's [operating] speed; --unit to change)" in line
+    assert "--band '11.5:10.5'" in line
+    assert "in rpm (the unit of the spec's [operating] speed; --unit to change)" in line
 
 
 def test_schedule_takes_the_unit_of_the_spec(rpm_spec, tmp_path, capsys):
@@ -264,3 +266,24 @@ def test_help_points_to_the_spec_reference(command, capsys):
 def test_spec_reference_documents_the_sign_rule():
     doc = Path("docs/spec.md").read_text(encoding="utf-8")
     assert "allow_sign_change" in doc
+
+
+@pytest.mark.parametrize(("spec", "family", "hint"), [
+    (TWO_MASS, "aac", "this is a convergent-control spec ([targets]), not an AAC one: use `robustgain synthesize"),
+    (FEEDPUMP, "fslq", "not an FS-LQ one: use `robustgain synthesize|analyze|compare|schedule examples/feedpump"),
+    ("examples/lee_ha_rotor.toml", "aac", "this is an FS-LQ spec"),
+])
+def test_check_family_for_the_other_commands(spec, family, hint):
+    # the one-line call the aac / fslq commands make before reading their spec
+    from robustgain.cli._common import check_family
+
+    with pytest.raises(SpecError, match=re.escape(hint)):
+        check_family(spec, family)
+    check_family(spec, _family_of(spec))  # its own family passes
+
+
+def _family_of(spec):
+    from robustgain.cli._common import spec_family
+    from robustgain.specfile import load_toml
+
+    return spec_family(load_toml(spec).data)
