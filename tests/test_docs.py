@@ -13,7 +13,9 @@ from robustgain.aolc import synthesize
 from robustgain.aolc.spec import load_spec
 
 DOC = Path("docs/spec.md").read_text(encoding="utf-8")
-BLOCKS = re.findall(r"```toml\n(.*?)```", DOC, flags=re.S)
+AOLC_DOC, AAC_DOC, FSLQ_DOC = re.split(r"^# Spec reference: (?:adaptive autocentering|frequency-shaped LQ).*$", DOC,
+                                       flags=re.M)
+BLOCKS = re.findall(r"```toml\n(.*?)```", AOLC_DOC, flags=re.S)
 
 
 def test_doc_has_one_example_per_plant_kind():
@@ -31,6 +33,27 @@ def test_doc_example_loads_and_synthesizes(text, tmp_path):
     spec = load_spec(path)
     res = synthesize(spec.lft, spec.eps, spec.ratio)
     assert res.spec_met
+
+
+@pytest.mark.parametrize(("section", "family"), [(AAC_DOC, "aac"), (FSLQ_DOC, "fslq")])
+def test_aac_and_fslq_references_load_and_name_every_key(section, family, tmp_path):
+    from robustgain.aac.spec import load_aac_spec
+    from robustgain.fslq.spec import load_spec as load_fslq_spec
+    from robustgain.specfile import load_toml
+
+    (example,) = re.findall(r"```toml\n(.*?)```", section, flags=re.S)
+    path = tmp_path / "doc.toml"
+    path.write_text(example, encoding="utf-8")
+    (load_aac_spec if family == "aac" else load_fslq_spec)(path)
+    # every key of the shipped examples is in the table (keys the reader accepts but the doc forgot would not be)
+    shipped = {"aac": ["examples/aac_disk.toml", "examples/aac_spinup.toml"], "fslq": ["examples/lee_ha_rotor.toml"]}
+    documented = set(re.findall(r"`([a-z_0-9]+)`", section)) | set(re.findall(r"`\[\[[a-z_]+\.([a-z_]+)", section))
+    tables = set(re.findall(r"`\[+([a-z_]+)", section))
+    for f in shipped[family]:
+        for table, value in load_toml(f).data.items():
+            assert table in tables, (f, table)
+            for key in value if isinstance(value, dict) and table != "uncertain" else ():
+                assert key in documented, (f, table, key)
 
 
 @pytest.mark.parametrize("doc", ["README.md", "docs/schedule.md"])
