@@ -20,7 +20,7 @@ Marker options (space separated, shell quoting)::
     head=N          keep the first N output lines (after keep/drop); headK= for command K
     ellipsis        where keep/drop removed lines between two kept ones, show one "  ..." line
     timing=REGEX    extra fields to ignore in --check (durations in s / ms are always ignored)
-    timeout=S       seconds per command (default 1800)
+    timeout=S       seconds per command (default: none; a slow block can take an hour on a loaded machine)
 
 ``--check`` compares instead of writing: text must match (runs of spaces count as one), every
 number must agree with the printed one to one unit of its last printed digit, and durations (a
@@ -216,8 +216,8 @@ def _children_cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
-#: raw outputs of command sequences already run (blocks showing the same commands run them once)
-_CACHE: dict[tuple, tuple[list[list[str]], float, float]] = {}
+#: raw outputs (or the error) of command sequences already run (blocks showing the same commands run them once)
+_CACHE: dict[tuple, tuple[list[list[str]], float, float] | RenderError] = {}
 _LOCKS: dict[tuple, threading.Lock] = {}
 _GUARD = threading.Lock()
 
@@ -239,8 +239,14 @@ def run_block(block: Block, images: Path | None = None) -> tuple[list[list[str]]
         lock = _LOCKS.setdefault(key, threading.Lock())
     with lock:
         if key not in _CACHE:
-            _CACHE[key] = _run(block, images)
-        raw, wall, cpu = _CACHE[key]
+            try:
+                _CACHE[key] = _run(block, images)
+            except RenderError as exc:
+                _CACHE[key] = exc
+        done = _CACHE[key]
+    if isinstance(done, RenderError):
+        raise RenderError(f"{block.where}: {str(done).split(': ', 1)[1]}")
+    raw, wall, cpu = done
     return [_filter(block, k, lines) for k, lines in enumerate(raw, 1)], wall, cpu
 
 
@@ -253,7 +259,7 @@ def _run(block: Block, images: Path | None) -> tuple[list[list[str]], float, flo
         for k, cmd in enumerate(block.commands, 1):
             shell = re.sub(r"(^|[\s=:'\"])/tmp/", lambda m: f"{m.group(1)}{scratch}/tmp/", cmd.shell)
             expected = int(block.option("status", k, "0"))
-            timeout = float(block.option("timeout", k, "1800"))
+            timeout = float(block.option("timeout", k, "0")) or None
             try:
                 proc = subprocess.run(["bash", "-c", shell], cwd=scratch, env=_env(), stdout=subprocess.PIPE,
                                       stderr=subprocess.STDOUT, timeout=timeout, check=False)
