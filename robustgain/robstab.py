@@ -75,7 +75,7 @@ from typing import Any
 import numpy as np
 
 from robustgain.errors import InputError, ParameterError
-from robustgain.mu import Scalings, mu_lower_bound, mu_upper_bound
+from robustgain.mu import Scalings, certify_scalings, mu_lower_bound, mu_upper_bound
 from robustgain.uncertainty import Block, BlockStructure, ComplexParameter, RealParameter
 
 __all__ = [
@@ -586,13 +586,13 @@ def _upper(M: np.ndarray, s: BlockStructure, max_solves: int, initial: Scalings 
         return best, sc
     cs = BlockStructure(tuple(Block("complex", b.rows, b.cols) if b.kind == "real" else b for b in s))
     uc = mu_upper_bound(M, cs, max_solves=max_solves)
+    g0 = tuple(np.zeros((b.rows, b.rows), complex) if b.kind == "real" else None for b in s)
+    start = Scalings(s, uc.scalings.d, g0)  # D of the relaxation, G = 0: valid for the real structure too
     if uc.value < best:
-        best, sc = float(uc.value), None
+        best, sc = float(uc.value), start
     if goal is not None and best < goal:
         return best, sc
-    g0 = tuple(np.zeros((b.rows, b.rows), complex) if b.kind == "real" else None for b in s)
     try:
-        start = Scalings(s, uc.scalings.d, g0)
         ur = mu_upper_bound(M, s, initial=start, max_solves=max_solves)
     except (ValueError, np.linalg.LinAlgError):  # pragma: no cover - defensive
         return best, sc
@@ -601,10 +601,58 @@ def _upper(M: np.ndarray, s: BlockStructure, max_solves: int, initial: Scalings 
     return best, sc
 
 
+def _herm_power(D: np.ndarray, power: float) -> np.ndarray:
+    w, V = np.linalg.eigh(0.5 * (D + D.conj().T))
+    return (V * w**power) @ V.conj().T
+
+
+@dataclass(frozen=True)
+class _Lip:
+    """Data of the Lipschitz bound around one frequency (see the module docstring)."""
+
+    beta: float  # bound proved by the scalings at w
+    lift: float  # ||Mt|| + ||Gt||
+    cs: float  # ||D_L^(1/2) C_d R||
+    bs: float  # ||R B_d D_R^(-1/2)||
+    r: float  # ||R||, R = (j w I - A0)^-1
+
+    def bound(self, h: float) -> float:
+        """Certified bound of mu on ``|w' - w| <= h``."""
+        if h <= 0:
+            return self.beta
+        q = h * self.r
+        if not q < 1.0:
+            return math.inf
+        e = h * self.cs * self.bs / (1.0 - q) * (1 + _INFLATE)
+        return math.sqrt(self.beta**2 + 2 * e * self.lift + e * e) * (1 + _INFLATE)
+
+
+def _lipschitz(sys: UncertainStateSpace, w: float, M: np.ndarray, sc: Scalings | None) -> _Lip | None:
+    if sc is None or not math.isfinite(w):
+        return None
+    try:
+        beta, cert = certify_scalings(M, sc)
+        if not cert < 0:
+            return None
+        Mt, Gt = sc.normalised(M)
+        R = np.linalg.inv(1j * w * np.eye(sys.n) - sys.A0)
+        if not sc.min_d_eigenvalue() > 0:
+            return None
+        DL = _herm_power(sc.D_left(), 0.5)
+        DRi = _herm_power(sc.D_right(), -0.5)
+        norm = lambda X: float(np.linalg.norm(X, 2)) * (1 + _INFLATE)  # noqa: E731
+        lip = _Lip(float(beta), norm(Mt) + norm(Gt), norm(DL @ sys.Cd @ R), norm(R @ sys.Bd @ DRi), norm(R))
+    except (np.linalg.LinAlgError, ValueError, FloatingPointError):
+        return None
+    vals = (lip.beta, lip.lift, lip.cs, lip.bs, lip.r)
+    return lip if all(math.isfinite(v) for v in vals) else None
+
+
 def _point_mu(sys: UncertainStateSpace, w: float, warm: Scalings | None, max_solves: int
-              ) -> tuple[float, Scalings | None]:
+              ) -> tuple[float, Scalings | None, _Lip | None]:
     M = sys.Ddd.astype(complex) if math.isinf(w) else sys.frequency_matrix(w)
-    return _upper(M, sys.structure, max_solves, initial=warm)
+    value, sc = _upper(M, sys.structure, max_solves, initial=warm)
+    return value, sc, _lipschitz(sys, w, M, sc)
 
 
 def interval_matrix(sys: UncertainStateSpace, lo: float, hi: float) -> np.ndarray:
@@ -638,6 +686,19 @@ def tail_matrix(sys: UncertainStateSpace, u_lo: float, u_hi: float) -> np.ndarra
     return np.vstack([top, bottom])
 
 
+def _balance_theta(N: np.ndarray, n: int) -> np.ndarray:
+    """``S N S^-1`` with ``S = diag(s I_n, I)``: same mu (``S`` commutes with ``diag(theta I_n, Delta)``),
+    rows and columns of the frequency channel of equal size (short intervals make one of them tiny)."""
+    rows = float(np.linalg.norm(N[:n, n:]))
+    cols = float(np.linalg.norm(N[n:, :n]))
+    if rows > 0 and cols > 0:
+        s = math.sqrt(cols / rows)
+        N = N.copy()
+        N[:n, :] *= s
+        N[:, :n] /= s
+    return N
+
+
 class _IntervalTester:
     """mu upper bounds of the frequency-augmented matrix on intervals (warm-started)."""
 
@@ -652,20 +713,20 @@ class _IntervalTester:
         if math.isinf(hi):
             N = tail_matrix(self.sys, 0.0, 1.0 / lo)
             N[:n, :] *= gamma
-            return N, "tail"
+            return _balance_theta(N, n), "tail"
         if math.isinf(lo):
             N = tail_matrix(self.sys, 1.0 / hi, 0.0)
             N[:n, :] *= gamma
-            return N, "tail-"
+            return _balance_theta(N, n), "tail-"
         N = interval_matrix(self.sys, lo, hi)
         N[:, :n] *= gamma
-        return N, "finite"
+        return _balance_theta(N, n), "finite"
 
     def bound(self, lo: float, hi: float, gamma: float) -> float:
         """Certified mu of ``N`` with the frequency channel scaled by ``gamma``: ``< gamma`` proves
         ``mu(M(j w)) < gamma`` for every ``w`` in ``[lo, hi]`` (``hi = inf``: the tail)."""
         self.calls += 1
-        N, key = self.matrix(lo, hi, gamma)
+        N, _key = self.matrix(lo, hi, gamma)
         # cold start: a neighbouring interval's scalings can stall the iteration near a real-mu peak
         return _upper(N, self.structure, self.max_solves, goal=gamma)[0]
 
@@ -730,14 +791,23 @@ def _cover(sys: UncertainStateSpace, grid: np.ndarray, *, target: float | None, 
     """
     warm = None
     points: dict[float, float] = {}
+    lips: dict[float, _Lip] = {}
 
     def point(w: float) -> float:
         nonlocal warm
-        value, sc = _point_mu(sys, w, warm, max_solves)
+        value, sc, lip = _point_mu(sys, w, warm, max_solves)
         if sc is not None and math.isfinite(w):
             warm = sc
         points[w] = value
+        if lip is not None:
+            lips[w] = lip
         return value
+
+    def lipschitz(lo: float, hi: float) -> float:
+        if not (math.isfinite(lo) and math.isfinite(hi)) or lo not in lips or hi not in lips:
+            return math.inf
+        h = 0.5 * (hi - lo)
+        return max(lips[lo].bound(h), lips[hi].bound(h))
 
     for w in grid:
         point(float(w))
@@ -757,6 +827,9 @@ def _cover(sys: UncertainStateSpace, grid: np.ndarray, *, target: float | None, 
     crit: list[tuple[float, np.ndarray]] = []
     while todo:
         lo, hi = todo.pop()
+        if lipschitz(lo, hi) < gamma:  # cheap: no LMI on this interval
+            done.append((lo, hi, gamma))
+            continue
         b = tester.bound(lo, hi, gamma)
         if b < gamma:
             done.append((lo, hi, gamma))

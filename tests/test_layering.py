@@ -12,7 +12,7 @@ LAYERS = [
     {"uncertainty"},
     {"mu"},
     {"plants"},
-    {"lft", "speedband"},
+    {"lft", "speedband", "robstab"},
     {"verify"},
     {"aolc", "aac", "fslq"},
     {"schedule", "bench"},

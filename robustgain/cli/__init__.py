@@ -29,6 +29,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "fslq",
     "bench",
     "schedule",
+    "robstab",
 )
 
 

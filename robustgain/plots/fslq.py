@@ -7,20 +7,19 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["plot_frf", "plot_response", "plot_robustness", "plot_schedule"]
+__all__ = ["mu_frequency_figure", "plot_frf", "plot_response", "plot_robustness", "plot_schedule"]
 
 _STYLE = {"frequency-shaped": ("tab:red", "-"), "conventional": ("tab:blue", "--"),
           "printed": ("tab:orange", ":"), "printed-conventional": ("tab:gray", ":"),
           "scheduled": ("tab:green", "-.")}
 
 
-def _plt():
-    import matplotlib
+def _subplots(*args: Any, figsize: tuple[float, float], **kwargs: Any) -> tuple[Any, Any]:
+    """An object-oriented figure and its axes (no pyplot state, no backend switching)."""
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(*args, **kwargs)
 
 
 def _label(kind: str) -> str:
@@ -43,8 +42,7 @@ def plot_response(responses: Sequence[Any], *, title: str = "") -> Any:
     -------
     matplotlib.figure.Figure
     """
-    plt = _plt()
-    fig, axes = plt.subplots(2, 2, figsize=(9.0, 5.6), sharex=True)
+    fig, axes = _subplots(2, 2, figsize=(9.0, 5.6), sharex=True)
     for r in responses:
         color, ls = _STYLE.get(r.kind, ("k", "-"))
         rpm = r.speeds * 30.0 / np.pi
@@ -80,8 +78,7 @@ def plot_frf(frfs: Sequence[Any], *, title: str = "") -> Any:
     -------
     matplotlib.figure.Figure
     """
-    plt = _plt()
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.0, 5.0), sharex=True)
+    fig, (a1, a2) = _subplots(2, 1, figsize=(7.0, 5.0), sharex=True)
     for f in frfs:
         color, ls = _STYLE.get(f.kind, ("k", "-"))
         hz = f.frequencies / (2 * np.pi)
@@ -112,8 +109,7 @@ def plot_robustness(report: Any) -> Any:
     -------
     matplotlib.figure.Figure
     """
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    fig, ax = _subplots(figsize=(6.4, 4.2))
     colors = {"shaped": "tab:red", "conventional": "tab:blue", "scheduled": "tab:green"}
     m = report.result.metrics
     for d in report.designs:
@@ -144,8 +140,7 @@ def plot_schedule(check: Any) -> Any:
     -------
     matplotlib.figure.Figure
     """
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    fig, ax = _subplots(figsize=(6.4, 3.8))
     ax.plot(check.rpm, check.whirl_conventional * 1e6, "s--", color="tab:blue",
             label="conventional LQ")
     ax.plot(check.rpm, check.whirl_exact * 1e6, "o-", color="tab:red",
@@ -157,4 +152,36 @@ def plot_schedule(check: Any) -> Any:
     ax.grid(True, lw=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
+    return fig
+
+
+def mu_frequency_figure(result: Any, *, title: str = "") -> Any:
+    """Certified upper bound and lower bound of mu versus frequency, with the certified level.
+
+    Parameters
+    ----------
+    result : robustgain.robstab.RobustStability
+    title : str
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig, ax = _subplots(figsize=(6.4, 3.8))
+    w = np.asarray(result.frequencies, dtype=float)
+    up = np.asarray(result.mu_upper, dtype=float)
+    finite = np.isfinite(w) & (w > 0)
+    ax.semilogx(w[finite], up[finite], ".-", color="tab:blue", lw=1, ms=3, label="upper bound at points")
+    if len(result.mu_lower):
+        wl = np.asarray(result.mu_lower_frequencies, dtype=float)
+        ok = wl > 0
+        ax.semilogx(wl[ok], np.asarray(result.mu_lower)[ok], "v", color="tab:red", label="lower bound")
+    ax.axhline(result.peak_bound, color="k", ls="--", lw=1,
+               label=f"certified on every interval: {result.peak_bound:.4g} (margin {result.margin:.4g})")
+    ax.set_xlabel("frequency (rad/s)")
+    ax.set_ylabel("mu")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    if title:
+        ax.set_title(title)
     return fig
