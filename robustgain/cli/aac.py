@@ -43,7 +43,7 @@ from robustgain.aac import (
 from robustgain.cli._common import check_writable, print_json, save_figure, write_json
 from robustgain.errors import InputError
 
-__all__ = ["register", "run_map", "run_simulate", "run_verify"]
+__all__ = ["register", "run_design", "run_map", "run_simulate", "run_verify"]
 
 
 def register(subparsers: Any) -> None:
@@ -87,7 +87,16 @@ def register(subparsers: Any) -> None:
     v.add_argument("--no-map", action="store_true", help="skip the robust (k4, k5) map")
     v.add_argument("--no-simulate", action="store_true",
                    help="skip the time-domain re-simulation of the worst sample")
+    v.add_argument("--certify", action="store_true",
+                   help="also certify (mu over every frequency) the robust stability margin and the worst-case "
+                   "decay rate over the [uncertain.*] box (slow: minutes)")
     v.set_defaults(func=run_verify)
+
+    d = sub.add_parser("design", help="(k4, k5) with the best certified worst-case decay rate")
+    common(d)
+    d.add_argument("--points", type=int, help="grid points per axis of the search (default 5)")
+    d.add_argument("--refine", type=int, default=1, help="pattern-search refinements after the grid (default 1)")
+    d.set_defaults(func=run_design)
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -278,4 +287,42 @@ def run_verify(args: argparse.Namespace) -> int:
             + (f"; fastest worst case at k4={best['k4']:g}, k5={best['k5']:g} "
                f"(rate {best['worst_decay_rate']:.2f} 1/s)" if best else ""))
         result["robust_gain_map"] = gmap
+    if args.certify:
+        from robustgain.aac.certify import certify_aac
+
+        cert = certify_aac(spec.gains, spec.controller, spec.uncertain, speed=spec.speed,
+                           samples=max(n, 10000), seed=seed)
+        st, dec = cert.stability, cert.decay
+        text += [
+            f"certified       margin {st.margin:.4g} x the box (destabilised at {st.margin_upper:.4g} x, "
+            f"{st.worst_frequency:.4g} rad/s; {st.wall_time:.1f} s)",
+            "worst plant     " + ", ".join(f"{k}={float(v):.4g}" for k, v in st.worst_parameters.items()),
+            f"certified rate  {dec.rate:.3f} 1/s (sampled worst {dec.sampled.worst_decay_rate:.3f} 1/s over "
+            f"{dec.sampled.n} plants; {dec.wall_time:.1f} s)",
+        ]
+        if not cert.consistent:  # pragma: no cover - a sample beyond a certificate is a bug
+            text.append("ERROR           a sampled plant contradicts the certificate: please report this bug")
+        result["certificate"] = cert
     return _finish(args, result, text, lambda plots: plots.plot_verification(res, gmap))
+
+
+def run_design(args: argparse.Namespace) -> int:
+    """``robustgain aac design``: the (k4, k5) with the best certified worst-case decay rate."""
+    _check_outputs(args)
+    _at_least(args.points, "--points", 2)
+    _at_least(args.refine, "--refine", 0)
+    spec = load_aac_spec(args.spec)
+    if not spec.uncertain:
+        raise InputError(f"{spec.source}: no [uncertain.*] tables; nothing to certify against")
+    from robustgain.aac.certify import design_aac
+
+    k4, k5 = spec.map.axes(args.points or 5)
+    des = design_aac(spec.gains, spec.controller, spec.uncertain, k4, k5, speed=spec.speed,
+                     seed=spec.verify.seed, refine=args.refine)
+    text = [*_header(spec, "design"),
+            f"search          {k4.size} x {k5.size} grid over k4 in [{k4[0]:g}, {k4[-1]:g}], "
+            f"k5 in [{k5[0]:g}, {k5[-1]:g}], then {args.refine} pattern-search refinement(s)",
+            f"best certified  k4={des.k4:g}, k5={des.k5:g}: worst-case decay rate {des.certified_decay_rate:.3f} 1/s "
+            f"({des.wall_time:.1f} s)"]
+    return _finish(args, {"spec": spec, "design": des}, text,
+                   lambda plots: plots.plot_certified_map(des.gain_map))

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 __all__ = [
+    "plot_certified_map",
     "plot_gain_map",
     "plot_planar_simulation",
     "plot_root_locus",
@@ -253,3 +254,21 @@ def plot_verification(verification, gmap=None):
     fig.suptitle(f"AAC on {verification.result.n} sampled plants: "
                  f"{100 * verification.converged_fraction:.1f} % converge")
     return fig
+
+
+def plot_certified_map(cmap, *, title: str = "certified worst-case decay rate (1/s)"):
+    """Certified worst-case decay rate over ``(k4, k5)`` (a ``CertifiedGainMap``); star: the best.
+
+    Cells with no certificate (``-inf``) are drawn at the smallest certified value.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    value = np.array(cmap.certified_rate, dtype=float)
+    finite = np.isfinite(value)
+    floor = float(value[finite].min()) if finite.any() else 0.0
+    value[~finite] = floor
+    best = cmap.best()
+    mark = (best["k4"], best["k5"]) if best else None
+    return _map_figure(cmap.k4, cmap.k5, value, "certified rate (1/s)", mark, title)
