@@ -573,32 +573,37 @@ def from_state_space(system: Any, terms: Sequence[tuple[RealParameter | ComplexP
 
 # ============================================================================ certificate
 def _upper(M: np.ndarray, s: BlockStructure, max_solves: int, initial: Scalings | None = None,
-           goal: float | None = None) -> tuple[float, Scalings | None]:
+           goal: float | None = None) -> tuple[float, Scalings | None, list[Scalings]]:
     """Smallest certified upper bound of ``mu_s(M)`` from two starts (each proved by its scalings).
 
     With real blocks the D, G iteration can stall far above the bound that D alone gives; the
     second start takes the D scalings of the complex relaxation (G = 0) and improves G from
-    there. ``goal``: stop as soon as a bound below it is proved.
+    there. ``goal``: stop as soon as a bound below it is proved. Also returns every verified
+    scaling found (the interval bounds try each).
     """
     up = mu_upper_bound(M, s, initial=initial, max_solves=max_solves)
     best, sc = float(up.value), (up.scalings if up.status == "verified" else None)
+    found = [sc] if sc is not None else []
     if not s.has_real or (goal is not None and best < goal) or best == 0.0:
-        return best, sc
+        return best, sc, found
     cs = BlockStructure(tuple(Block("complex", b.rows, b.cols) if b.kind == "real" else b for b in s))
     uc = mu_upper_bound(M, cs, max_solves=max_solves)
     g0 = tuple(np.zeros((b.rows, b.rows), complex) if b.kind == "real" else None for b in s)
     start = Scalings(s, uc.scalings.d, g0)  # D of the relaxation, G = 0: valid for the real structure too
+    found.append(start)
     if uc.value < best:
         best, sc = float(uc.value), start
     if goal is not None and best < goal:
-        return best, sc
+        return best, sc, found
     try:
         ur = mu_upper_bound(M, s, initial=start, max_solves=max_solves)
     except (ValueError, np.linalg.LinAlgError):  # pragma: no cover - defensive
-        return best, sc
+        return best, sc, found
+    if ur.status == "verified":
+        found.append(ur.scalings)
     if ur.value < best:
         best, sc = float(ur.value), (ur.scalings if ur.status == "verified" else sc)
-    return best, sc
+    return best, sc, found
 
 
 def _herm_power(D: np.ndarray, power: float) -> np.ndarray:
@@ -649,10 +654,11 @@ def _lipschitz(sys: UncertainStateSpace, w: float, M: np.ndarray, sc: Scalings |
 
 
 def _point_mu(sys: UncertainStateSpace, w: float, warm: Scalings | None, max_solves: int
-              ) -> tuple[float, Scalings | None, _Lip | None]:
+              ) -> tuple[float, Scalings | None, list[_Lip]]:
     M = sys.Ddd.astype(complex) if math.isinf(w) else sys.frequency_matrix(w)
-    value, sc = _upper(M, sys.structure, max_solves, initial=warm)
-    return value, sc, _lipschitz(sys, w, M, sc)
+    value, sc, found = _upper(M, sys.structure, max_solves, initial=warm)
+    lips = [lip for lip in (_lipschitz(sys, w, M, f) for f in found) if lip is not None]
+    return value, sc, lips
 
 
 def interval_matrix(sys: UncertainStateSpace, lo: float, hi: float) -> np.ndarray:
@@ -705,7 +711,7 @@ class _IntervalTester:
     def __init__(self, sys: UncertainStateSpace, max_solves: int) -> None:
         self.sys = sys
         self.structure = BlockStructure((Block("real", sys.n, sys.n),)) + sys.structure
-        self.max_solves = max_solves
+        self.max_solves = max(4, max_solves // 2)
         self.calls = 0
 
     def matrix(self, lo: float, hi: float, gamma: float) -> tuple[np.ndarray, str]:
@@ -791,7 +797,7 @@ def _cover(sys: UncertainStateSpace, grid: np.ndarray, *, target: float | None, 
     """
     warm = None
     points: dict[float, float] = {}
-    lips: dict[float, _Lip] = {}
+    lips: dict[float, list[_Lip]] = {}
 
     def point(w: float) -> float:
         nonlocal warm
@@ -799,7 +805,7 @@ def _cover(sys: UncertainStateSpace, grid: np.ndarray, *, target: float | None, 
         if sc is not None and math.isfinite(w):
             warm = sc
         points[w] = value
-        if lip is not None:
+        if lip:
             lips[w] = lip
         return value
 
@@ -807,7 +813,7 @@ def _cover(sys: UncertainStateSpace, grid: np.ndarray, *, target: float | None, 
         if not (math.isfinite(lo) and math.isfinite(hi)) or lo not in lips or hi not in lips:
             return math.inf
         h = 0.5 * (hi - lo)
-        return max(lips[lo].bound(h), lips[hi].bound(h))
+        return max(min(x.bound(h) for x in lips[lo]), min(x.bound(h) for x in lips[hi]))
 
     for w in grid:
         point(float(w))
