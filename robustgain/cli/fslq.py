@@ -93,6 +93,9 @@ def register(subparsers: Any) -> None:
     v.add_argument("--samples", type=int, help="number of sampled plants (default: [verify])")
     v.add_argument("--seed", type=int, help="random seed (default: [verify] seed)")
     v.add_argument("--no-schedule", action="store_true", help="skip the gain schedule")
+    v.add_argument("--certify", action="store_true",
+                   help="also certify (mu over every frequency) the margin and decay rate of the shaped and "
+                   "conventional designs at the nominal speed over the [uncertain.*] box (slow: minutes)")
     v.add_argument("--plot", metavar="FIG.png", help="save the scatter plot of the samples")
     v.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar on standard error (default: when it is a terminal)")
@@ -263,6 +266,24 @@ def run_verify(args: argparse.Namespace) -> int:
                      f"largest gain interpolation error {check.gain_error.max():.2%}, whirl "
                      f"interpolated/exact <= "
                      f"{np.max(check.whirl_scheduled / check.whirl_exact):.3f}")
+    if args.certify:
+        if spec.amplifier is not None:
+            raise InputError(f"{args.spec}: --certify covers the loop without the power amplifier; "
+                             "remove amplifier_bandwidth_hz or drop --certify")
+        from robustgain.fslq.certify import certify_design
+
+        certs = {}
+        for name in ("shaped", "conventional"):
+            c = certify_design(designs[name], spec.rotor, spec.uncertain, w, samples=max(n, 10000), seed=seed)
+            st, dec = c["stability"], c["decay"]
+            sampled = dec.sampled.worst_decay_rate if dec.sampled else float("nan")
+            lines.append(f"{name:14s} certified margin {st.margin:.4g} x the box (destabilised at "
+                         f"{st.margin_upper:.4g} x, {st.worst_frequency:.4g} rad/s; {st.wall_time:.1f} s); "
+                         f"certified decay rate {dec.rate:.4g} 1/s (sampled worst {sampled:.4g} 1/s)")
+            if dec.sampled is not None and sampled < dec.rate:  # pragma: no cover - a bug if it happens
+                lines.append("ERROR: a sampled plant decays slower than the certified rate; please report this bug")
+            certs[name] = {"stability": st, "decay": dec}
+        result["certificates"] = certs
     if args.plot:
         from robustgain.plots.fslq import plot_robustness
         save_figure(plot_robustness(rep), args.plot)
