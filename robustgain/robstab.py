@@ -30,13 +30,16 @@ so ``||Mt(w) - Mt(w_c)|| <= e = h ||Cs|| ||Bs|| / (1 - h ||R||)`` (Neumann serie
     mu(M(j w)) <= sqrt(beta_c^2 + 2 e (||Mt_c|| + ||Gt_c||) + e^2).
 
 Each grid interval ``[a, b]`` is covered by its two halves, each bounded from its end
-point. The tail ``|w| >= W`` is covered from ``w = infinity`` (``M = D_dd``) in the
-variable ``u = 1/w``: ``M(j w) - D_dd = -j u C_d (I + j u A0)^-1 B_d``, bounded in the same
-way with ``||A0||`` in place of ``||R||``. Intervals whose bound exceeds the largest
-point value by more than ``rtol`` are halved (the midpoint gets its own mu bound) until
-they do or the point budget is spent. The certified margin is ``1 / max`` over all
-interval bounds: a verified lower bound of the true margin. Norms are computed in
-floating point and inflated by a relative ``1e-9``.
+point. Where that is not enough, the frequency itself becomes a repeated real parameter:
+``w = w_c + r theta`` gives ``M(j w) = F_u(N, theta I_n)`` exactly (:func:`interval_matrix`;
+the tail ``w >= W`` in ``u = 1/w``, :func:`tail_matrix`, which includes ``w = infinity``),
+and ``mu`` of ``N`` with the structure ``r<n>`` plus the blocks, the frequency channel
+scaled by the level ``gamma``, below ``gamma`` proves ``mu(M(j w)) < gamma`` on the whole
+interval. Intervals that prove neither are halved (the midpoint gets its own mu bound);
+the lower bound of the augmented problem returns a destabilising ``(w, Delta)`` where a
+real-mu peak falls between grid points. The certified margin is ``1 / gamma``: a verified
+lower bound of the true margin. Norms are computed in floating point and inflated by a
+relative ``1e-9``.
 
 Upper end of the margin
 -----------------------
@@ -58,10 +61,12 @@ Examples
 >>> import numpy as np
 >>> from robustgain.uncertainty import RealParameter
 >>> a = RealParameter("a", 1.0, 0.5, 1.5)
->>> sys = from_state_space(np.array([[-1.0, 1.0], [-1.0, -1.0]]), [(a, {"A": [[0.0, 0.0], [0.0, 1.0]]})])
+>>> sys = from_state_space(np.array([[-1.0, 2.0], [-2.0, -1.0]]), [(a, {"A": [[0.0, 0.0], [0.0, 1.0]]})])
 >>> res = robust_stability(sys)
->>> res.margin <= 2.0 <= res.margin_upper           # exact: unstable when a - 1 = 2
+>>> res.margin <= 4.0 <= res.margin_upper      # exact: a pole pair crosses at a - 1 = 2 = 4 half-widths
 True
+>>> round(res.worst_frequency, 6)              # at w = sqrt(3)
+1.732051
 """
 
 from __future__ import annotations
