@@ -900,9 +900,8 @@ class RobustStability:
     ----------
     margin : float
         Certified lower bound of the margin: every plant with ``|delta_i| <= k`` (normalised
-        parameters, the box scaled by ``k``) is stable for all ``k < margin``
-        (``inf``: no frequency where mu is above 0 could be found... never reported
-        certified unless the bound is 0).
+        parameters, the box scaled by ``k``) is stable for all ``k < margin`` (``inf`` only
+        when the certified bound of mu is 0 at every frequency).
     margin_upper : float
         Upper bound of the margin: a plant with ``|delta_i| <= margin_upper`` has a pole on the
         imaginary axis (``inf`` if none was found).

@@ -25,6 +25,7 @@ The spec (documented in docs/robstab.md)::
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any
 
 from robustgain.cli._common import check_writable, save_figure, write_json
@@ -128,7 +129,8 @@ def run(args: argparse.Namespace) -> int:
     samples = args.samples if args.samples is not None else settings["samples"]
     seed = args.seed if args.seed is not None else settings["seed"]
     stab = robust_stability(sys, rtol=settings["rtol"], seed=seed)
-    inside = sample_check(sys, samples, seed=seed + 1, scale=stab.margin * (1 - 1e-9))
+    scale = stab.margin * (1 - 1e-9) if math.isfinite(stab.margin) else 1.0
+    inside = sample_check(sys, samples, seed=seed + 1, scale=scale)
     dec = None if args.no_decay else decay_rate(sys, samples=samples, seed=seed)
     print(_report(stab, dec, inside.unstable, inside.n))
     bad = inside.unstable > 0 or (dec is not None and dec.sampled is not None and dec.sampled.worst_decay_rate
