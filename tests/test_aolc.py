@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 
 import numpy as np
@@ -376,4 +377,4 @@ def test_analyze_reports_every_search_step_without_changing_the_result(spec, rob
     assert min(ratio_ok) ** 2 == pytest.approx(with_cb.performance_ratio, rel=1e-12)
     # after the bracket, the Dinkelbach iteration on the scale only steps down, each step certified
     rate_xs = [x for s, x, ok in seen if s == "rate"]
-    assert len(rate_xs) >= 2 and all(b < a for a, b in zip(rate_xs, rate_xs[1:]) if b in rate_ok and a in rate_ok)
+    assert len(rate_xs) >= 2 and all(b < a for a, b in itertools.pairwise(rate_xs) if b in rate_ok and a in rate_ok)

@@ -271,7 +271,7 @@ def test_gain_certified_at_3000_rpm_diverges_ten_rpm_below(pump_gain, tmp_path, 
     plot = tmp_path / "band.png"
     rc = main(["analyze", "examples/feedpump.toml", "--gain", str(pump_gain), "--band", "2990:3000", "--unit", "rpm",
                "--output", str(out), "--plot", str(plot)])
-    assert rc == 0 and "meets the spec: no" in capsys.readouterr().out
+    assert rc == 1 and "meets the spec: no" in capsys.readouterr().out
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     d = json.loads(out.read_text())
     assert d["certificate"]["convergence_rate"] > 1.0
