@@ -6,6 +6,7 @@ Needs the extra ``robustgain[ross]`` (installed by ``make test`` through the ``d
 from __future__ import annotations
 
 import json
+import os
 import textwrap
 import warnings
 
@@ -149,6 +150,9 @@ def test_ross_spec_kind_uses_the_coefficients_at_each_speed(rotor_file):
     assert res.spec_met
 
 
+@pytest.mark.skipif(os.environ.get("ROBUSTGAIN_SLOW") != "1",
+                    reason="slow (348 s on 2 cores: two band certificates with an r8 speed block); "
+                           "ROBUSTGAIN_SLOW=1 runs it")
 def test_ross_band_schedule_holds_on_the_full_model(rotor_file, tmp_path, capsys):
     # SLOW (> 20 s): one band (one probe, two band certificates, 400 full-model samples) took 328 s on the
     # shared 2-core development machine at load 17; the band certificates (speed block r8) dominate

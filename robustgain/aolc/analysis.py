@@ -118,7 +118,7 @@ def certified_scale(
     the scalings that prove ``x_k`` prove every ``x`` above the closed-form
     :func:`smallest_scale_for` of them (a generalized eigenvalue problem); a mu bound there,
     warm-started from them, improves the scalings, and so on until ``x`` decreases by less
-    than ``rtol * x / 10``. Each step's ``x`` is re-verified by the mu engine at that ``x``.
+    than ``rtol * x`` in one step . Each step's ``x`` is re-verified by the mu engine at that ``x``.
     The bisection this replaces needed 10-12 full mu bounds per search to reach ``rtol``;
     ``tests/test_aolc_scale.py`` checks both agree (the iteration is never above the bisection).
     """
@@ -160,7 +160,7 @@ def certified_scale(
             break
         gain = (best_x - x_new) / best_x
         best_x, best = x_new, ub
-        if x_new <= x_min or gain < 0.1 * rtol:
+        if x_new <= x_min or gain < rtol:
             break
     return ScaleCertificate(best_x, best, x_lo, solves)
 

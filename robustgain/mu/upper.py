@@ -588,7 +588,9 @@ class _NativeLMI:
         t0 = time.perf_counter()
         P, m = self.P, self.m
         gmax = max(self.gfloor, self.gfactor * g_now)
-        structured = P >= STRUCTURED_MIN_SIZE
+        # the structured path wins for blocks with one D (and G) parameter each; its Python loops over
+        # repeated blocks (r^2 basis matrices) lose to the direct form (band r8 blocks: 82 s vs 15 s)
+        structured = P >= STRUCTURED_MIN_SIZE and not self.layout.matrix_groups
         if structured:  # F(z) assembled from z, derivatives from small matrices (robustgain.mu._hessian)
             layout = self.layout
             MtH = Mt.conj().T
@@ -734,6 +736,9 @@ def _lmi_for(s: BlockStructure, solver: str = "native") -> _ScalingLMI | _Native
     return _LMI_CACHE[key]
 
 
+#: the polish runs up to this size of Delta: beyond it CVXPY's compilation alone takes seconds
+#: (25 s for the r8 f9x7 band structure of the feed pump); the trust-region iteration's value stands
+POLISH_MAX_SIZE = 12
 #: the polish step (Clarabel, balanced coordinates) allows D blocks down to this (trace(D) = P) and |G| to that
 _POLISH_DFLOOR, _POLISH_GBOUND = 1e-9, 1e9
 
@@ -1006,7 +1011,7 @@ def mu_upper_bound(
         # the barrier method made no verified progress at all: let Clarabel try
         runs.append(_iterate(M, _lmi_for(s, "CLARABEL"), balanced, rtol, max_solves, "CLARABEL"))
     top = min(runs, key=lambda r: r.value)
-    if name == "native" and not top.converged and s.has_real:
+    if name == "native" and not top.converged and s.has_real and s.delta_shape[0] <= POLISH_MAX_SIZE:
         i = runs.index(top)
         runs[i] = top = _polish(M, top, balanced, rtol, 4)
     best = top.scalings
