@@ -120,6 +120,21 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+def _plain_model_notes() -> None:
+    """Show what a model leaves out (``ModelNote`` warnings) as one plain line each on stderr."""
+    import warnings
+
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if category.__name__ == "ModelNote":
+            print(f"robustgain: note: {message}", file=sys.stderr)
+        else:
+            shown(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = show
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``robustgain`` script."""
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -129,6 +144,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     from robustgain.threads import single_blas_thread
+
+    _plain_model_notes()
 
     try:
         with single_blas_thread():  # dense small LMIs: a threaded BLAS only thrashes
