@@ -203,3 +203,16 @@ def test_a_step_with_the_ratio_as_hard_constraint(feedpump):
     assert after.convergence_rate < before.convergence_rate
     assert after.performance_ratio <= 1.4 * (1 + 2e-4)  # the A-step accepted it at 1.4 (search resolution)
     assert value == pytest.approx(after.convergence_rate, rel=2e-4)
+
+
+def test_two_syntheses_in_threads_equal_serial(two_mass):
+    # issue 15: no shared mutable solver state between threads (compiled problems are cached per thread)
+    import concurrent.futures as cf
+
+    ref = synthesize(two_mass.lft, two_mass.eps, two_mass.ratio)
+    with cf.ThreadPoolExecutor(max_workers=2) as pool:
+        runs = list(pool.map(lambda _: synthesize(two_mass.lft, two_mass.eps, two_mass.ratio), range(2)))
+    for r in runs:
+        np.testing.assert_array_equal(r.gain, ref.gain)
+        assert r.certificate.convergence_rate == ref.certificate.convergence_rate
+        assert r.certificate.performance_ratio == ref.certificate.performance_ratio

@@ -52,10 +52,10 @@ def test_both_paths_give_the_same_bound(structure, monkeypatch):
     rng = np.random.default_rng(3)
     Q, P = BlockStructure.parse(structure).matrix_shape
     M = rng.standard_normal((Q, P)) + 1j * rng.standard_normal((Q, P))
-    U._LMI_CACHE.clear()
+    U._THREAD.lmis.clear()
     direct = mu_upper_bound(M, structure)
     monkeypatch.setattr(U, "STRUCTURED_MIN_SIZE", 1)
-    U._LMI_CACHE.clear()
+    U._THREAD.lmis.clear()
     structured = mu_upper_bound(M, structure)
-    U._LMI_CACHE.clear()
+    U._THREAD.lmis.clear()
     assert structured.value == pytest.approx(direct.value, rel=1e-9)

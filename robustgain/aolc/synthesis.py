@@ -25,6 +25,7 @@ See docs/synthesis.md.
 from __future__ import annotations
 
 import math
+import threading
 import time
 import warnings
 from collections.abc import Callable
@@ -203,7 +204,14 @@ class _AStepLMI:
         return None if self.dA.value is None else np.asarray(self.dA.value)
 
 
-_A_STEP_CACHE: dict[tuple, _AStepLMI] = {}
+class _PerThread(threading.local):
+    """Compiled A-step problems, one cache per thread (a solve mutates their Parameters)."""
+
+    def __init__(self) -> None:
+        self.a_steps: dict[tuple, _AStepLMI] = {}
+
+
+_THREAD = _PerThread()
 
 
 def _a_step_native(terms, m: int, n: int, radius: float,
@@ -352,9 +360,10 @@ def _a_step(g: UncertainLFT, A: np.ndarray, eps: float, gamma: float,
     dA = _a_step_native(terms, m, n, radius)
     if dA is None or not np.all(np.isfinite(dA)):
         key = (m, n, tuple(t[0].shape for t in terms))
-        if key not in _A_STEP_CACHE:
-            _A_STEP_CACHE[key] = _AStepLMI(m, n, key[2])
-        dA = _A_STEP_CACHE[key].solve(terms, radius)
+        cache = _THREAD.a_steps
+        if key not in cache:
+            cache[key] = _AStepLMI(m, n, key[2])
+        dA = cache[key].solve(terms, radius)
     return None if dA is None else A + dA
 
 

@@ -24,6 +24,7 @@ on trust.
 from __future__ import annotations
 
 import math
+import threading
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -701,7 +702,14 @@ class _NativeLMI:
         return sc, float(z[-1]), time.perf_counter() - t0
 
 
-_LMI_CACHE: dict[tuple[str, str], _ScalingLMI | _NativeLMI] = {}
+class _PerThread(threading.local):
+    """Caches of compiled LMIs, one per thread: solves mutate their Parameters and solver state."""
+
+    def __init__(self) -> None:
+        self.lmis: dict[tuple[str, str], _ScalingLMI | _NativeLMI] = {}
+
+
+_THREAD = _PerThread()
 
 #: solvers of the scaling LMI: the built-in dense barrier method and CVXPY's conic solvers
 SOLVERS: tuple[str, ...] = ("native", "CLARABEL", "SCS", "CVXOPT")
@@ -726,14 +734,15 @@ def _lmi_for(s: BlockStructure, solver: str = "native") -> _ScalingLMI | _Native
     """The LMI step for ``s``: ``"native"``, a CVXPY solver name, or ``"polish"`` (no trust region)."""
     kind = solver if solver in ("native", "polish") else "cvxpy"
     key = (str(s), kind)
-    if key not in _LMI_CACHE:
+    cache = _THREAD.lmis
+    if key not in cache:
         if kind == "native":
-            _LMI_CACHE[key] = _NativeLMI(s)
+            cache[key] = _NativeLMI(s)
         elif kind == "polish":
-            _LMI_CACHE[key] = _ScalingLMI(s, dfloor=_POLISH_DFLOOR, gbound=_POLISH_GBOUND)
+            cache[key] = _ScalingLMI(s, dfloor=_POLISH_DFLOOR, gbound=_POLISH_GBOUND)
         else:
-            _LMI_CACHE[key] = _ScalingLMI(s)
-    return _LMI_CACHE[key]
+            cache[key] = _ScalingLMI(s)
+    return cache[key]
 
 
 #: the polish runs up to this size of Delta: beyond it CVXPY's compilation alone takes seconds
