@@ -94,6 +94,7 @@ import scipy.optimize
 
 from robustgain.errors import StructureError
 from robustgain.files import complex_to_json, to_jsonable
+from robustgain.mu._balance import osborne_balance
 from robustgain.mu.verified import eigenvalue_enclosure
 from robustgain.threads import with_single_blas_thread
 from robustgain.uncertainty import BlockStructure
@@ -313,28 +314,7 @@ def _balance_factors(M: np.ndarray, s: BlockStructure, sweeps: int = 40) -> np.n
     ``mu`` is unchanged. Block-scalar Osborne sweeps minimise the Frobenius norm of the
     off-diagonal blocks; powers of two make the similarity exact in floating point.
     """
-    k = len(s)
-    if k == 1:
-        return np.ones(1)
-    A = np.abs(M) ** 2
-    A = np.add.reduceat(A, [c.start for c in s.col_slices()], axis=0)
-    N = np.add.reduceat(A, [r.start for r in s.row_slices()], axis=1)
-    np.fill_diagonal(N, 0.0)
-    Nl = N.tolist()
-    lv = [1.0] * k
-    for _ in range(sweeps):
-        changed = 0.0
-        for i in range(k):
-            li2 = lv[i] * lv[i]
-            row = sum(Nl[i][j] / (lv[j] * lv[j]) for j in range(k)) * li2
-            col = sum(Nl[j][i] * lv[j] * lv[j] for j in range(k)) / li2
-            if row > 0 and col > 0:
-                f = (col / row) ** 0.25
-                lv[i] *= f
-                changed = max(changed, abs(np.log(f)))
-        if changed < 1e-3:
-            break
-    lam = np.log2(np.array(lv))
+    lam = np.log2(osborne_balance(M, s, sweeps))
     lam -= lam.mean()
     return np.exp2(np.clip(np.round(lam), -400, 400))
 

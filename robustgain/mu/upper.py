@@ -34,6 +34,7 @@ import numpy as np
 
 from robustgain.errors import InputError
 from robustgain.files import complex_to_json
+from robustgain.mu._balance import osborne_balance
 from robustgain.mu._hessian import HessianLayout
 from robustgain.mu._newton import damped_newton_step
 from robustgain.mu.verified import prove_upper_bound
@@ -275,57 +276,8 @@ class MuUpperBound:
 
 
 # ----------------------------------------------------------------------------- balancing
-def _block_norms(M: np.ndarray, s: BlockStructure) -> np.ndarray:
-    """Frobenius norms of the blocks ``M[col slice i, row slice j]`` (``k x k``)."""
-    A = np.abs(M) ** 2
-    A = np.add.reduceat(A, [c.start for c in s.col_slices()], axis=0)
-    A = np.add.reduceat(A, [r.start for r in s.row_slices()], axis=1)
-    return np.sqrt(A)
-
-
-def _balance(M: np.ndarray, s: BlockStructure, sweeps: int = 30) -> np.ndarray:
-    """Block-scalar Osborne balancing: ``lam`` minimising the Frobenius norm of ``L M L^-1``."""
-    N = _block_norms(M, s) ** 2
-    k = len(s)
-    lam = np.ones(k)
-    if k == 1:
-        return lam
-    np.fill_diagonal(N, 0.0)
-    if k <= 8:  # the same sweeps on Python floats: numpy calls on tiny arrays cost more than the work
-        Nl = N.tolist()
-        lv = [1.0] * k
-        for _ in range(sweeps):
-            changed = 0.0
-            for i in range(k):
-                li2 = lv[i] * lv[i]
-                row = sum(Nl[i][j] / (lv[j] * lv[j]) for j in range(k)) * li2
-                col = sum(Nl[j][i] * lv[j] * lv[j] for j in range(k)) / li2
-                if row > 0 and col > 0:
-                    f = (col / row) ** 0.25
-                    lv[i] *= f
-                    changed = max(changed, abs(math.log(f)))
-            if changed < 1e-3:
-                break
-        lam = np.array(lv)
-        lam /= np.exp(np.mean(np.log(lam)))
-        return np.clip(lam, 1e-150, 1e150)
-    for _ in range(sweeps):
-        changed = 0.0
-        for i in range(k):
-            row = float(np.sum(N[i] / lam**2)) * lam[i] ** 2  # norms^2 of block row i after scaling
-            col = float(np.sum(N[:, i] * lam**2)) / lam[i] ** 2
-            if row > 0 and col > 0:
-                f = (col / row) ** 0.25
-                lam[i] *= f
-                changed = max(changed, abs(np.log(f)))
-        if changed < 1e-3:
-            break
-    lam /= np.exp(np.mean(np.log(lam)))
-    return np.clip(lam, 1e-150, 1e150)
-
-
 def _balanced_scalings(M: np.ndarray, s: BlockStructure) -> Scalings:
-    lam = _balance(M, s)
+    lam = osborne_balance(M, s)
     d = tuple((lam[i] ** 2) * np.eye(b.rows if b.is_scalar else 1, dtype=complex)
               for i, b in enumerate(s))
     return Scalings(s, d, Scalings.identity(s).g)
