@@ -150,18 +150,37 @@ def certified_scale(
         x = min(x_max, x * max(2.0, min(ub.value, 1e3) * 1.5))
     best_x, best = x, ub
     # Dinkelbach on the scale
+    cold_checked = False
     for _ in range(50):
         x_new = max(smallest_scale_for(block, best.scalings) * (1.0 + 1e-9), x_min)
         if not x_new < best_x:
             break
         ub = test(x_new, best.scalings)
-        if not ok(ub):  # rounding at the boundary: the closed form is not certified there
+        if not ok(ub):
+            # the mu bound at x_new (warm from the scalings that predicted it) did not prove it: a
+            # stalled bound, not the end of the search; bisect between it and the best proved x
             x_lo = max(x_lo, x_new)
+            while best_x - x_lo > rtol * best_x:
+                xm = 0.5 * (x_lo + best_x)
+                ub = test(xm, best.scalings)
+                if ok(ub):
+                    best_x, best = xm, ub
+                else:
+                    x_lo = xm
             break
         gain = (best_x - x_new) / best_x
         best_x, best = x_new, ub
-        if x_new <= x_min or gain < rtol:
+        if x_new <= x_min:
             break
+        if gain < rtol:
+            # a fixed point of warm-started bounds can be a stalled one: one cold bound at best_x decides
+            if cold_checked:
+                break
+            cold_checked = True
+            cold = test(best_x, None)
+            if not (ok(cold) and smallest_scale_for(block, cold.scalings) < best_x * (1.0 - rtol)):
+                break
+            best = cold
     return ScaleCertificate(best_x, best, x_lo, solves)
 
 
