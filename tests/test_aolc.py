@@ -375,6 +375,6 @@ def test_analyze_reports_every_search_step_without_changing_the_result(spec, rob
     ratio_ok = [x for s, x, ok in seen if s == "ratio" and ok]
     assert min(rate_ok) == with_cb.convergence_rate
     assert min(ratio_ok) ** 2 == pytest.approx(with_cb.performance_ratio, rel=1e-12)
-    # after the bracket, the Dinkelbach iteration on the scale only steps down, each step certified
+    # after the bracket, the Dinkelbach iteration on the scale never steps up (a final cold check may repeat x)
     rate_xs = [x for s, x, ok in seen if s == "rate"]
-    assert len(rate_xs) >= 2 and all(b < a for a, b in itertools.pairwise(rate_xs) if b in rate_ok and a in rate_ok)
+    assert len(rate_xs) >= 2 and all(b <= a for a, b in itertools.pairwise(rate_xs) if b in rate_ok and a in rate_ok)

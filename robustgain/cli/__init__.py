@@ -120,19 +120,19 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
-def _plain_model_notes() -> None:
-    """Show what a model leaves out (``ModelNote`` warnings) as one plain line each on stderr."""
+def _show_warnings(caught: list, *, notes: bool) -> None:
+    """Re-show warnings caught during a command; what a model leaves out (``ModelNote``) as plain lines.
+
+    A command refused for bad input shows only its one error line (``notes=False``).
+    """
     import warnings
 
-    shown = warnings.showwarning
-
-    def show(message, category, filename, lineno, file=None, line=None):
-        if category.__name__ == "ModelNote":
-            print(f"robustgain: note: {message}", file=sys.stderr)
+    for w in caught:
+        if w.category.__name__ == "ModelNote":
+            if notes:
+                print(f"robustgain: note: {w.message}", file=sys.stderr)
         else:
-            shown(message, category, filename, lineno, file, line)
-
-    warnings.showwarning = show
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -143,17 +143,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    import warnings
+
     from robustgain.threads import single_blas_thread
 
-    _plain_model_notes()
-
+    caught: list = []
     try:
-        with single_blas_thread():  # dense small LMIs: a threaded BLAS only thrashes
-            return int(args.func(args) or 0)
+        with warnings.catch_warnings(record=True) as caught, single_blas_thread():  # one BLAS thread: no thrashing
+            status = int(args.func(args) or 0)
+        _show_warnings(caught, notes=True)
+        return status
     except InputError as exc:
+        _show_warnings(caught, notes=False)
         print(f"robustgain {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except InfeasibleSpecError as exc:
+        _show_warnings(caught, notes=True)
         print(f"robustgain {args.command}: {exc}", file=sys.stderr)
         return 1
     except BrokenPipeError:  # e.g. `robustgain mu ... --json | head`: the reader left

@@ -806,7 +806,7 @@ def _towards(s: BlockStructure, Gt: np.ndarray, inner: Scalings, theta: float) -
     return Scalings(s, d, g)
 
 
-@dataclass
+@dataclass(eq=False)
 class _Run:
     """One Dinkelbach run of :func:`_iterate`."""
 
@@ -973,7 +973,7 @@ def mu_upper_bound(
         runs.append(_iterate(M, _lmi_for(s, "CLARABEL"), balanced, rtol, max_solves, "CLARABEL"))
     top = min(runs, key=lambda r: r.value)
     if name == "native" and not top.converged and s.has_real and s.delta_shape[0] <= POLISH_MAX_SIZE:
-        i = runs.index(top)
+        i = next(k for k, r in enumerate(runs) if r is top)  # (dataclass == would compare arrays)
         runs[i] = top = _polish(M, top, balanced, rtol, 4)
     best = top.scalings
     history = [v for r in runs for v in r.history]
